@@ -1,0 +1,102 @@
+"""The ``mavboat`` command line.
+
+``mavboat sitl`` starts the simulated boat for a ground station. Every problem with
+the options is one line naming it and exit status 2, never a traceback.
+"""
+
+from __future__ import annotations
+
+import argparse
+import logging
+import math
+import sys
+from pathlib import Path
+
+from mavboat import __version__
+from mavboat.launcher import DEFAULT_OUTPUTS, LaunchError, SitlOptions, run_sitl
+
+class UsageError(Exception):
+    """A bad option; the message is what the user sees."""
+
+
+def parse_home(text: str) -> tuple[float, float, float, float]:
+    """``LAT,LON,ALT,HEADING`` in degrees, metres, degrees; UsageError when malformed or impossible."""
+    parts = text.split(",")
+    if len(parts) != 4:
+        raise UsageError(f"--home {text!r}: expected LAT,LON,ALT,HEADING")
+    try:
+        lat, lon, alt, heading = (float(p) for p in parts)
+    except ValueError:
+        raise UsageError(f"--home {text!r}: every field must be a number") from None
+    if not all(math.isfinite(v) for v in (lat, lon, alt, heading)):
+        raise UsageError(f"--home {text!r}: every field must be finite")
+    if not -90.0 <= lat <= 90.0:
+        raise UsageError(f"--home: latitude {lat} outside -90..90")
+    if not -180.0 <= lon <= 180.0:
+        raise UsageError(f"--home: longitude {lon} outside -180..180")
+    if not -500.0 <= alt <= 9000.0:
+        raise UsageError(f"--home: altitude {alt} m is not a lake's")
+    return lat, lon, alt, heading % 360.0
+
+
+class _Parser(argparse.ArgumentParser):
+    """argparse that raises instead of printing usage and exiting."""
+
+    def error(self, message: str) -> None:  # type: ignore[override]
+        raise UsageError(message)
+
+
+def build_parser() -> argparse.ArgumentParser:
+    """The argument parser for every sub-command."""
+    parser = _Parser(prog="mavboat", description="MAVLink autopilot for small fishing boats")
+    parser.add_argument("--version", action="version", version=f"mavboat {__version__}")
+    parser.add_argument("--log-level", default="INFO", choices=("DEBUG", "INFO", "WARNING", "ERROR"))
+    sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
+
+    sitl = sub.add_parser("sitl", help="run the boat in the built-in simulator for a ground station")
+    sitl.add_argument("--home", default=None, help="start LAT,LON,ALT,HEADING (default: the seed's Home on Lake Vicchio)")
+    sitl.add_argument("--speedup", type=float, default=1.0, help="1 = real time, 0 = as fast as lockstep allows")
+    sitl.add_argument("--scenario", type=Path, default=None, help="scenario TOML (current, wind, faults, seed)")
+    sitl.add_argument("--out", action="append", default=None, metavar="URL",
+                      help="ground-station endpoint (repeatable), e.g. udpout:127.0.0.1:14550, udpin:0.0.0.0:14551, "
+                           "tcpin:0.0.0.0:5760, /dev/ttyUSB0,57600; default: UDP 14550 and 14540 on 127.0.0.1")
+    sitl.add_argument("--truth", default=None, metavar="URL", help="where the simulator publishes ground truth")
+    sitl.add_argument("--state-dir", type=Path, default=Path("state"), help="where parameters and missions persist")
+    sitl.add_argument("--sysid", type=int, default=1, help="MAVLink system id (1-255)")
+    sitl.add_argument("--seed", type=int, default=None, help="random seed (overrides the scenario's)")
+    return parser
+
+
+def sitl_options(args: argparse.Namespace) -> SitlOptions:
+    """Check the ``sitl`` options and turn them into SitlOptions."""
+    if not math.isfinite(args.speedup) or args.speedup < 0:
+        raise UsageError(f"--speedup {args.speedup}: must be 0 (as fast as possible) or a positive factor")
+    if not 1 <= args.sysid <= 255:
+        raise UsageError(f"--sysid {args.sysid}: must be 1-255")
+    if args.scenario is not None and not args.scenario.is_file():
+        raise UsageError(f"--scenario {args.scenario}: no such file")
+    # Without --home the scenario's [start] stands (by default the seed's Home on Lake Vicchio).
+    home = parse_home(args.home) if args.home is not None else None
+    return SitlOptions(
+        home=home, speedup=args.speedup, scenario=args.scenario,
+        outputs=tuple(args.out) if args.out else DEFAULT_OUTPUTS, truth=args.truth,
+        state_dir=args.state_dir, sysid=args.sysid, seed=args.seed,
+    )
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Entry point of the ``mavboat`` script; returns the exit status."""
+    try:
+        args = build_parser().parse_args(argv)
+        logging.basicConfig(level=args.log_level, format="%(levelname)s %(name)s: %(message)s", stream=sys.stderr)
+        if args.command == "sitl":
+            return run_sitl(sitl_options(args))
+    except UsageError as exc:
+        print(f"mavboat: error: {exc}", file=sys.stderr)
+        return 2
+    except LaunchError as exc:
+        print(f"mavboat: error: {exc}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        return 130
+    return 0

@@ -1,0 +1,87 @@
+"""A discrete PID with the switches the seed's tuning relied on, and the terms it exposes for logs.
+
+Forward Euler at a fixed sample time; the integrator is clamped to +-``integral_limit``
+(anti-windup) and frozen while the output saturates in the direction it would grow;
+``derivative_on_measurement`` takes the derivative of the measurement instead of the
+error (the seed's "inner loop" switch), so a set-point step gives no derivative kick.
+Units are whatever the caller uses consistently (SI in mavboat).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+
+@dataclass(frozen=True)
+class PidGains:
+    """Gains and limits of one PID."""
+
+    kp: float
+    ki: float = 0.0
+    kd: float = 0.0
+    output_min: float = -math.inf
+    output_max: float = math.inf
+    integral_limit: float = math.inf
+    derivative_on_measurement: bool = False
+
+
+@dataclass(frozen=True)
+class PidTerms:
+    """One step's terms, for the state log and PID_TUNING."""
+
+    setpoint: float
+    measurement: float
+    error: float
+    p: float
+    i: float
+    d: float
+    ff: float
+    output: float
+    saturated: bool
+
+
+class Pid:
+    """PID on an error given by the caller (so angle errors can be wrapped before)."""
+
+    def __init__(self, gains: PidGains) -> None:
+        self.gains = gains
+        self.reset()
+
+    def reset(self) -> None:
+        """Forget the integrator and the derivative's memory."""
+        self._integral = 0.0
+        self._last_error: float | None = None
+        self._last_measurement: float | None = None
+
+    def update(self, error: float, measurement: float, dt_s: float, feed_forward: float = 0.0,
+               setpoint: float = math.nan, measurement_rate: float | None = None) -> PidTerms:
+        """Advance by ``dt_s`` with ``error`` (= setpoint - measurement, already wrapped if angular).
+
+        ``measurement_rate``, when a sensor gives it (a gyro for heading), is used for the
+        derivative on the measurement instead of a finite difference.
+        """
+        g = self.gains
+        p = g.kp * error
+        if measurement_rate is not None:
+            d = -g.kd * measurement_rate
+        elif dt_s > 0 and self._last_error is not None:
+            if g.derivative_on_measurement:
+                d = -g.kd * (measurement - self._last_measurement) / dt_s
+            else:
+                d = g.kd * (error - self._last_error) / dt_s
+        else:
+            d = 0.0
+        candidate = self._integral + g.ki * error * dt_s
+        candidate = max(-g.integral_limit, min(g.integral_limit, candidate))
+        unclamped = p + candidate + d + feed_forward
+        growing_out = (unclamped > g.output_max and candidate > self._integral) or (
+            unclamped < g.output_min and candidate < self._integral
+        )
+        if not growing_out:
+            self._integral = candidate
+        raw = p + self._integral + d + feed_forward
+        output = max(g.output_min, min(g.output_max, raw))
+        self._last_error = error
+        self._last_measurement = measurement
+        return PidTerms(setpoint, measurement, error, p, self._integral, d, feed_forward, output, output != raw)

@@ -1,0 +1,110 @@
+"""The vehicle's state estimate: attitude from the selected estimator, position from GPS.
+
+This is the thin edge between sensor samples and the pure maths in ``estimators``:
+it applies the compass calibration parameters, finds the declination (World Magnetic
+Model unless COMPASS_AUTODEC is off) and assembles a NavState.
+"""
+
+from __future__ import annotations
+
+import math
+from datetime import datetime, timezone
+
+import numpy as np
+
+from estimators.declination import decimal_year, declination_rad
+from estimators.seed_attitude import SeedAttitudeEstimator
+from mavboat.params import ParamRegistry, ParamSpec, ParamType
+from mavboat.state import GpsFix, ImuSample, NavState
+
+MILLIGAUSS_TO_TESLA = 1e-7
+
+PARAMS = (
+    ParamSpec("COMPASS_OFS_X", ParamType.REAL32, 0.0, -1000.0, 1000.0, "mGauss", "Compass hard-iron offset, X (added to the raw field)"),
+    ParamSpec("COMPASS_OFS_Y", ParamType.REAL32, 0.0, -1000.0, 1000.0, "mGauss", "Compass hard-iron offset, Y (added to the raw field)"),
+    ParamSpec("COMPASS_OFS_Z", ParamType.REAL32, 0.0, -1000.0, 1000.0, "mGauss", "Compass hard-iron offset, Z (added to the raw field)"),
+    ParamSpec("COMPASS_AUTODEC", ParamType.INT8, 1, 0, 1, "", "1: declination from the World Magnetic Model; 0: use COMPASS_DEC"),
+    ParamSpec("COMPASS_DEC", ParamType.REAL32, 0.0, -3.142, 3.142, "rad", "Magnetic declination used when COMPASS_AUTODEC is 0"),
+    ParamSpec("AHRS_TYPE", ParamType.INT8, 0, 0, 0, "", "Attitude estimator: 0 = the seed's three angle/bias Kalman filters"),
+    ParamSpec("GPS_TIMEOUT", ParamType.REAL32, 1.0, 0.2, 10.0, "s", "GPS silence after which the position is no longer trusted"),
+)
+
+_NOMINAL_IMU_DT_S = 0.01
+_MAX_IMU_DT_S = 0.2
+
+
+class StateEstimator:
+    """Feeds IMU samples to the attitude estimator and pairs the result with the latest GPS fix."""
+
+    def __init__(self, params: ParamRegistry, date: datetime | None = None) -> None:
+        self._params = params
+        self._attitude = SeedAttitudeEstimator()
+        self._year = decimal_year(date or datetime.now(timezone.utc))
+        self._last_imu_time_s: float | None = None
+        self._estimate = None
+        self._gps: GpsFix | None = None
+        self._wmm_declination_rad: float | None = None
+        self._mag_offset_t = np.zeros(3)
+        params.on_change(self._on_param)
+        self._load_offsets()
+
+    @property
+    def attitude(self):
+        """The latest attitude estimate (None before the first IMU sample)."""
+        return self._estimate
+
+    @property
+    def declination_rad(self) -> float:
+        """Declination in use: WMM at the first fix, COMPASS_DEC when overridden, 0 until known."""
+        if not self._params["COMPASS_AUTODEC"]:
+            return float(self._params["COMPASS_DEC"])
+        return self._wmm_declination_rad or 0.0
+
+    def on_imu(self, sample: ImuSample) -> None:
+        """Advance the attitude estimate by one IMU sample."""
+        dt = _NOMINAL_IMU_DT_S
+        if self._last_imu_time_s is not None:
+            dt = sample.time_s - self._last_imu_time_s
+            if not 0.0 < dt <= _MAX_IMU_DT_S:
+                dt = _NOMINAL_IMU_DT_S
+        self._last_imu_time_s = sample.time_s
+        mag = sample.mag_t + self._mag_offset_t
+        self._estimate = self._attitude.update(sample.accel_m_s2, sample.gyro_rad_s, mag, dt, self.declination_rad)
+
+    def on_gps(self, fix: GpsFix) -> None:
+        """Keep the latest fix; the first good one fixes the declination."""
+        self._gps = fix
+        if fix.has_fix and self._wmm_declination_rad is None:
+            self._wmm_declination_rad = declination_rad(fix.lat_deg, fix.lon_deg, fix.alt_m, self._year)
+
+    def position_ok(self, now_s: float) -> bool:
+        """A 3D fix no older than GPS_TIMEOUT."""
+        return self._gps is not None and self._gps.has_fix and now_s - self._gps.time_s <= self._params["GPS_TIMEOUT"]
+
+    def nav_state(self, now_s: float) -> NavState | None:
+        """The combined estimate, or None before the first IMU sample."""
+        est = self._estimate
+        if est is None:
+            return None
+        gps = self._gps
+        position_ok = self.position_ok(now_s)
+        if gps is not None:
+            lat, lon, alt, vel = gps.lat_deg, gps.lon_deg, gps.alt_m, gps.vel_ned_m_s
+        else:
+            lat = lon = alt = math.nan
+            vel = (0.0, 0.0, 0.0)
+        return NavState(
+            time_s=now_s, lat_deg=lat, lon_deg=lon, alt_m=alt, vel_ned_m_s=vel,
+            roll_rad=est.roll_rad, pitch_rad=est.pitch_rad, yaw_rad=est.yaw_rad,
+            rates_rad_s=(est.roll_rate_rad_s, est.pitch_rate_rad_s, est.yaw_rate_rad_s),
+            attitude_ok=est.healthy, position_ok=position_ok,
+        )
+
+    def _load_offsets(self) -> None:
+        self._mag_offset_t = np.array(
+            [self._params[f"COMPASS_OFS_{axis}"] for axis in "XYZ"], dtype=float
+        ) * MILLIGAUSS_TO_TESLA
+
+    def _on_param(self, name: str, value: float) -> None:
+        if name.startswith("COMPASS_OFS_"):
+            self._load_offsets()

@@ -1,0 +1,170 @@
+"""``mavboat sitl``: the simulator process and the vehicle, started together and stopped together.
+
+The simulator runs as a child process (``python -m sitl``) that dies with its parent;
+the vehicle runs here, listening on a loopback HIL port chosen by the system.
+"""
+
+from __future__ import annotations
+
+import ctypes
+import logging
+import os
+import select
+import signal
+import subprocess
+import sys
+import tempfile
+import time
+from dataclasses import dataclass
+from pathlib import Path
+
+from mavboat.clock import SimClock
+from mavboat.hal.sitl import HilBackend
+from mavboat.link.endpoint import Endpoint, LinkError
+from mavboat.link.router import Router
+from mavboat.vehicle import Vehicle, VehicleConfig
+
+logger = logging.getLogger(__name__)
+
+DEFAULT_OUTPUTS = ("udpout:127.0.0.1:14550", "udpout:127.0.0.1:14540")
+SITL_START_TIMEOUT_S = 20.0
+SITL_STOP_TIMEOUT_S = 3.0
+_PR_SET_PDEATHSIG = 1
+
+
+class LaunchError(Exception):
+    """A problem that stops the launch; the message is the one line the user sees."""
+
+
+@dataclass(frozen=True)
+class SitlOptions:
+    """What ``mavboat sitl`` was asked to do."""
+
+    home: tuple[float, float, float, float] | None
+    speedup: float
+    scenario: Path | None
+    outputs: tuple[str, ...]
+    truth: str | None
+    state_dir: Path
+    sysid: int
+    seed: int | None = None
+
+
+def _die_with_parent() -> None:
+    """In the child: receive SIGTERM when the parent goes, so no simulator is left behind."""
+    try:
+        libc = ctypes.CDLL(None, use_errno=True)
+        libc.prctl(_PR_SET_PDEATHSIG, signal.SIGTERM)
+    except (OSError, AttributeError):
+        pass
+
+
+def sitl_command(options: SitlOptions, hil_port: int) -> list[str]:
+    """The simulator's command line."""
+    cmd = [sys.executable, "-m", "sitl", "--connect", f"udpout:127.0.0.1:{hil_port}",
+           "--speedup", repr(options.speedup), "--sysid", str(options.sysid)]
+    if options.home is not None:
+        cmd += ["--home", ",".join(repr(v) for v in options.home)]
+    if options.scenario is not None:
+        cmd += ["--scenario", str(options.scenario)]
+    if options.truth:
+        cmd += ["--truth", options.truth]
+    if options.seed is not None:
+        cmd += ["--seed", str(options.seed)]
+    return cmd
+
+
+def open_endpoints(urls: tuple[str, ...], sysid: int) -> list[Endpoint]:
+    """Open every ground-station endpoint, or raise LaunchError naming the one that failed."""
+    endpoints: list[Endpoint] = []
+    try:
+        for index, url in enumerate(urls):
+            endpoints.append(Endpoint.open(url, sysid, 1, index))
+    except LinkError as exc:
+        for ep in endpoints:
+            ep.close()
+        raise LaunchError(f"--out {exc}") from None
+    return endpoints
+
+
+def _stop_child(child: subprocess.Popen) -> None:
+    if child.poll() is not None:
+        return
+    child.send_signal(signal.SIGTERM)
+    try:
+        child.wait(SITL_STOP_TIMEOUT_S)
+    except subprocess.TimeoutExpired:
+        child.kill()
+        child.wait()
+
+
+def _child_error(child: subprocess.Popen, stderr_file) -> str:
+    child.wait()
+    stderr_file.seek(0)
+    err = stderr_file.read().decode("utf-8", "replace")
+    lines = [line for line in err.strip().splitlines() if line.strip()]
+    return lines[-1] if lines else f"simulator exited with status {child.returncode}"
+
+
+def run_sitl(options: SitlOptions) -> int:
+    """Start simulator and vehicle, serve until SIGINT/SIGTERM, stop both. Returns the exit status."""
+    endpoints = open_endpoints(options.outputs, options.sysid)
+    try:
+        hil = Endpoint.open("udpin:127.0.0.1:0", options.sysid, 1, len(endpoints), allow_any_port=True)
+    except LinkError as exc:
+        for ep in endpoints:
+            ep.close()
+        raise LaunchError(f"HIL link: {exc}") from None
+    hil_port = hil.local_port
+    # The simulator's stderr goes to a file, not a pipe: a full pipe would stall it.
+    child_stderr = tempfile.TemporaryFile()
+    child = subprocess.Popen(
+        sitl_command(options, hil_port), stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL,
+        stderr=child_stderr, preexec_fn=_die_with_parent,
+    )
+    stopping = {"signal": None}
+
+    def on_signal(signum, _frame):
+        stopping["signal"] = signum
+
+    previous = {s: signal.signal(s, on_signal) for s in (signal.SIGINT, signal.SIGTERM)}
+    vehicle = None
+    try:
+        if not _wait_first_sample(hil, child, lambda: stopping["signal"] is not None):
+            if stopping["signal"] is not None:
+                return 0
+            raise LaunchError(_child_error(child, child_stderr))
+        router = Router(endpoints, options.sysid, 1)
+        vehicle = Vehicle(VehicleConfig(sysid=options.sysid, state_dir=options.state_dir), SimClock(),
+                          HilBackend(hil), router)
+        print(f"mavboat: boat {options.sysid} sailing in SITL; ground stations on "
+              + ", ".join(options.outputs) + "; Ctrl-C stops", file=sys.stderr, flush=True)
+        vehicle.run(lambda: stopping["signal"] is not None or child.poll() is not None)
+        if stopping["signal"] is None and child.poll() is not None:
+            print(f"mavboat: simulator stopped: {_child_error(child, child_stderr)}", file=sys.stderr)
+            return 1
+        return 0
+    finally:
+        _stop_child(child)
+        if vehicle is not None:
+            vehicle.close()
+        else:
+            hil.close()
+            for ep in endpoints:
+                ep.close()
+        child_stderr.close()
+        for sig, handler in previous.items():
+            signal.signal(sig, handler)
+
+
+def _wait_first_sample(hil: Endpoint, child: subprocess.Popen, stopped) -> bool:
+    """Wait until the simulator speaks (True), exits, or the user stops us (False)."""
+    deadline = time.monotonic() + SITL_START_TIMEOUT_S
+    fd = hil.fd
+    while time.monotonic() < deadline:
+        if stopped() or child.poll() is not None:
+            return False
+        readable, _, _ = select.select([fd], [], [], 0.1)
+        if readable:
+            return True
+    raise LaunchError("simulator did not start within %.0f s" % SITL_START_TIMEOUT_S)

@@ -1,0 +1,1 @@
+"""MAVLink endpoints and the router that ties them to the services."""

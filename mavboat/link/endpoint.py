@@ -1,0 +1,157 @@
+"""One MAVLink endpoint: a pymavlink connection string, opened, read without blocking.
+
+Accepted forms: ``udpout:HOST:PORT``, ``udpin:HOST:PORT``, ``tcpin:HOST:PORT``,
+``tcp:HOST:PORT``, the ``scheme://host:port`` spelling MAVSDK uses, and a serial
+device as ``/dev/ttyUSB0`` or ``/dev/ttyUSB0,57600`` (57600 baud by default).
+"""
+
+from __future__ import annotations
+
+import errno
+import logging
+from dataclasses import dataclass, field
+
+from mavboat.mavlink import DIALECT, mavlink, mavutil
+
+logger = logging.getLogger(__name__)
+
+_NETWORK_SCHEMES = ("udpout", "udpin", "udp", "tcpin", "tcp", "udpbcast")
+DEFAULT_SERIAL_BAUD = 57600
+# Upper bound on one drain, so that a flood on one link cannot starve the loop.
+_MAX_MESSAGES_PER_DRAIN = 500
+
+
+class LinkError(Exception):
+    """An endpoint that cannot be opened; the message names the endpoint and why."""
+
+
+def normalise_url(url: str) -> str:
+    """Return the pymavlink spelling of ``url`` (``udpin://h:p`` becomes ``udpin:h:p``)."""
+    url = url.strip()
+    for scheme in _NETWORK_SCHEMES:
+        prefix = scheme + "://"
+        if url.startswith(prefix):
+            return scheme + ":" + url[len(prefix):]
+    return url
+
+
+def _check_url(url: str, allow_any_port: bool = False) -> tuple[str, int | None]:
+    """Validate ``url``; return (device, baud) where baud is set for serial ports."""
+    scheme, _, rest = url.partition(":")
+    if scheme in _NETWORK_SCHEMES:
+        host, _, port = rest.rpartition(":")
+        lowest = 0 if allow_any_port else 1
+        if not host or not port.isdigit() or not lowest <= int(port) < 65536:
+            raise LinkError(f"{url}: expected {scheme}:HOST:PORT with a port 1-65535")
+        return url, None
+    if url.startswith("/dev/") or url.upper().startswith("COM"):
+        device, _, baud = url.partition(",")
+        if baud and not baud.isdigit():
+            raise LinkError(f"{url}: baud rate must be a whole number")
+        return device, int(baud) if baud else DEFAULT_SERIAL_BAUD
+    raise LinkError(
+        f"{url}: not a connection string (use udpout:HOST:PORT, udpin:HOST:PORT, "
+        "tcpin:HOST:PORT or a serial device such as /dev/ttyUSB0,57600)"
+    )
+
+
+@dataclass
+class LinkStats:
+    """Counters a link keeps for SYS_STATUS and for the logs."""
+
+    received: int = 0
+    sent: int = 0
+    bad: int = 0
+
+
+@dataclass
+class Endpoint:
+    """An open MAVLink connection with its own sequence numbers and stream rates."""
+
+    url: str
+    conn: mavutil.mavfile
+    index: int
+    stats: LinkStats = field(default_factory=LinkStats)
+    # message name -> interval in seconds (0 disables) as asked by this link's ground station
+    stream_intervals_s: dict[str, float] = field(default_factory=dict)
+
+    @classmethod
+    def open(cls, url: str, sysid: int, compid: int, index: int, allow_any_port: bool = False) -> "Endpoint":
+        """Open ``url``; raise LinkError naming the problem (bad string, port in use, no device).
+
+        ``allow_any_port`` admits port 0 (the system picks a free one), for internal links.
+        """
+        url = normalise_url(url)
+        device, baud = _check_url(url, allow_any_port)
+        try:
+            if baud is None:
+                conn = mavutil.mavlink_connection(
+                    device, source_system=sysid, source_component=compid, dialect=DIALECT
+                )
+            else:
+                conn = mavutil.mavlink_connection(
+                    device, baud=baud, source_system=sysid, source_component=compid, dialect=DIALECT
+                )
+        except OSError as exc:
+            if exc.errno == errno.EADDRINUSE:
+                raise LinkError(f"{url}: port already in use") from None
+            if exc.errno == errno.EADDRNOTAVAIL:
+                raise LinkError(f"{url}: address not available on this machine") from None
+            raise LinkError(f"{url}: {exc.strerror or exc}") from None
+        except Exception as exc:  # pyserial and socket.gaierror land here
+            raise LinkError(f"{url}: {exc}") from None
+        conn.mav.robust_parsing = True
+        return cls(url=url, conn=conn, index=index)
+
+    @property
+    def fd(self) -> int | None:
+        """File descriptor to wait on, when the connection has one."""
+        fd = getattr(self.conn, "fd", None)
+        return fd if isinstance(fd, int) and fd >= 0 else None
+
+    @property
+    def local_port(self) -> int | None:
+        """The UDP/TCP port this end is bound to, when it is bound."""
+        sock = getattr(self.conn, "port", None)
+        try:
+            return sock.getsockname()[1] if sock is not None else None
+        except (OSError, AttributeError, TypeError, IndexError):
+            return None
+
+    def send(self, msg: mavlink.MAVLink_message) -> None:
+        """Pack ``msg`` with this link's sequence number (and signature) and write it."""
+        try:
+            self.conn.mav.send(msg)
+            self.stats.sent += 1
+        except OSError as exc:
+            # A ground station that went away (ECONNREFUSED on UDP) must not stop the boat.
+            logger.debug("send on %s failed: %s", self.url, exc)
+
+    def receive(self) -> list[mavlink.MAVLink_message]:
+        """Every message waiting on the link, without blocking; malformed bytes are counted, not raised."""
+        messages = []
+        for _ in range(_MAX_MESSAGES_PER_DRAIN):
+            try:
+                msg = self.conn.recv_msg()
+            except OSError as exc:
+                logger.debug("receive on %s failed: %s", self.url, exc)
+                break
+            except Exception as exc:  # a decoder fault on hostile input must not end the loop
+                self.stats.bad += 1
+                logger.debug("undecodable data on %s: %s", self.url, exc)
+                continue
+            if msg is None:
+                break
+            if msg.get_type() == "BAD_DATA":
+                self.stats.bad += 1
+                continue
+            self.stats.received += 1
+            messages.append(msg)
+        return messages
+
+    def close(self) -> None:
+        """Release the socket or port."""
+        try:
+            self.conn.close()
+        except Exception:  # closing a half-open serial port can raise; nothing to keep
+            pass

@@ -1,0 +1,37 @@
+"""What every navigator offers: an arrival test for the sequencer and a guidance step."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Protocol
+
+from mission.geodesy import GeoPoint
+from mission.legs import Leg
+from mavboat.state import NavState
+
+
+@dataclass(frozen=True)
+class Guidance:
+    """One guidance step: where to point and how fast, and the geometry behind it (for logs)."""
+
+    heading_rad: float
+    speed_m_s: float
+    distance_m: float
+    cross_track_m: float
+    bearing_rad: float
+
+
+class Navigator(Protocol):
+    """A navigation law: the sequencer asks ``reached``; the mode asks ``guide``."""
+
+    def reset(self) -> None:
+        """Forget integrators and memory (a new leg or a new mode)."""
+        ...
+
+    def reached(self, leg: Leg, position: GeoPoint) -> bool:
+        """True when the boat at ``position`` has arrived at ``leg.target``."""
+        ...
+
+    def guide(self, leg: Leg, nav: NavState, dt_s: float) -> Guidance:
+        """Desired heading (true, rad) and speed (m/s) to follow ``leg`` from ``nav``."""
+        ...

@@ -1,0 +1,69 @@
+"""A fixed-rate cooperative scheduler, in the manner of ArduPilot's AP_Scheduler.
+
+Each task has a rate and a time budget. ``run_due`` runs every task whose period
+has elapsed on the injected clock and records overruns; nothing here sleeps.
+"""
+
+from __future__ import annotations
+
+import logging
+import time
+from dataclasses import dataclass, field
+from typing import Callable
+
+logger = logging.getLogger(__name__)
+
+
+@dataclass
+class Task:
+    """One periodic job: ``fn(now_s)`` called at ``rate_hz`` on the vehicle clock."""
+
+    name: str
+    rate_hz: float
+    fn: Callable[[float], None]
+    budget_s: float = 0.002
+    next_due_s: float = 0.0
+    runs: int = 0
+    overruns: int = 0
+    worst_s: float = 0.0
+
+    @property
+    def period_s(self) -> float:
+        return 1.0 / self.rate_hz
+
+
+@dataclass
+class Scheduler:
+    """Runs due tasks in table order; a late task runs once, it does not catch up in a burst."""
+
+    tasks: list[Task] = field(default_factory=list)
+    measure: bool = True
+
+    def add(self, name: str, rate_hz: float, fn: Callable[[float], None], budget_s: float = 0.002) -> Task:
+        """Append a task to the table; order in the table is execution order."""
+        if rate_hz <= 0:
+            raise ValueError(f"task {name!r}: rate must be positive, got {rate_hz}")
+        task = Task(name, rate_hz, fn, budget_s)
+        self.tasks.append(task)
+        return task
+
+    def run_due(self, now_s: float) -> None:
+        """Run every task whose time has come at ``now_s``."""
+        for task in self.tasks:
+            if now_s + 1e-9 < task.next_due_s:
+                continue
+            # Next deadline on the task's own grid, skipping missed slots.
+            missed = int((now_s - task.next_due_s) / task.period_s) if task.next_due_s else 0
+            task.next_due_s = (task.next_due_s or now_s) + (missed + 1) * task.period_s
+            if self.measure:
+                started = time.perf_counter()
+                task.fn(now_s)
+                spent = time.perf_counter() - started
+                task.runs += 1
+                if spent > task.worst_s:
+                    task.worst_s = spent
+                if spent > task.budget_s:
+                    task.overruns += 1
+            else:
+                task.fn(now_s)
+                task.runs += 1

@@ -1,0 +1,1 @@
+"""MAVLink microservices, one module each (heartbeat, telemetry, commands, parameters, ...)."""

@@ -1,0 +1,211 @@
+"""The telemetry messages themselves: each builder reads the vehicle and speaks MAVLink units."""
+
+from __future__ import annotations
+
+import math
+import time
+from typing import TYPE_CHECKING
+
+from mavboat.mavlink import mavlink
+from mavboat.services.telemetry import Telemetry, cdeg_0_360, version_word
+from mavboat.state import ActuatorCommand
+
+if TYPE_CHECKING:
+    from mavboat.vehicle import Vehicle
+
+S = mavlink  # short alias for the sensor bit names below
+
+CAPABILITIES = (
+    mavlink.MAV_PROTOCOL_CAPABILITY_MISSION_INT
+    | mavlink.MAV_PROTOCOL_CAPABILITY_COMMAND_INT
+    | mavlink.MAV_PROTOCOL_CAPABILITY_MAVLINK2
+    | mavlink.MAV_PROTOCOL_CAPABILITY_PARAM_ENCODE_C_CAST
+    | mavlink.MAV_PROTOCOL_CAPABILITY_SET_POSITION_TARGET_GLOBAL_INT
+    | mavlink.MAV_PROTOCOL_CAPABILITY_MISSION_FENCE
+    | mavlink.MAV_PROTOCOL_CAPABILITY_MISSION_RALLY
+)
+
+PWM_CENTRE_US = 1500
+PWM_HALF_RANGE_US = 500
+STEERING_SERVO = 1
+THROTTLE_SERVO = 3
+_INT16_MAX = 32767
+_UINT16_MAX = 65535
+
+
+def servo_pwm(command: ActuatorCommand) -> list[int]:
+    """Servo pulses 1..16: steering on 1, throttle on 3 (1500 us = stopped, 2000 = full)."""
+    pwm = [0] * 16
+    pwm[STEERING_SERVO - 1] = int(round(PWM_CENTRE_US + PWM_HALF_RANGE_US * command.rudder))
+    pwm[THROTTLE_SERVO - 1] = int(round(PWM_CENTRE_US + PWM_HALF_RANGE_US * command.throttle))
+    for index, value in enumerate(command.servo_pwm_us):
+        if value and index not in (STEERING_SERVO - 1, THROTTLE_SERVO - 1):
+            pwm[index] = value
+    return pwm
+
+
+def sensor_bits(vehicle: "Vehicle") -> tuple[int, int, int]:
+    """SYS_STATUS onboard_control_sensors present, enabled and health."""
+    health = vehicle.health
+    present = (
+        S.MAV_SYS_STATUS_SENSOR_3D_GYRO
+        | S.MAV_SYS_STATUS_SENSOR_3D_ACCEL
+        | S.MAV_SYS_STATUS_SENSOR_3D_MAG
+        | S.MAV_SYS_STATUS_SENSOR_GPS
+        | S.MAV_SYS_STATUS_SENSOR_MOTOR_OUTPUTS
+        | S.MAV_SYS_STATUS_SENSOR_RC_RECEIVER
+        | S.MAV_SYS_STATUS_AHRS
+        | S.MAV_SYS_STATUS_SENSOR_BATTERY
+        | S.MAV_SYS_STATUS_PREARM_CHECK
+    )
+    healthy = 0
+    for bit, ok in (
+        (S.MAV_SYS_STATUS_SENSOR_3D_GYRO, health.gyro),
+        (S.MAV_SYS_STATUS_SENSOR_3D_ACCEL, health.accel),
+        (S.MAV_SYS_STATUS_SENSOR_3D_MAG, health.mag),
+        (S.MAV_SYS_STATUS_SENSOR_GPS, health.gps),
+        (S.MAV_SYS_STATUS_SENSOR_MOTOR_OUTPUTS, True),
+        (S.MAV_SYS_STATUS_SENSOR_RC_RECEIVER, health.rc),
+        (S.MAV_SYS_STATUS_AHRS, health.ahrs),
+        (S.MAV_SYS_STATUS_SENSOR_BATTERY, health.battery),
+        (S.MAV_SYS_STATUS_PREARM_CHECK, health.prearm),
+    ):
+        if ok:
+            healthy |= bit
+    enabled = present
+    return present, enabled, healthy
+
+
+def register_reports(telemetry: Telemetry, vehicle: "Vehicle") -> None:
+    """Give ``telemetry`` a builder for every message the boat reports."""
+
+    def boot_ms() -> int:
+        return int(vehicle.clock.now_s() * 1000) & 0xFFFFFFFF
+
+    def heartbeat():
+        return vehicle.heartbeat_message()
+
+    def sys_status():
+        present, enabled, healthy = sensor_bits(vehicle)
+        battery = vehicle.battery
+        voltage_mv = int(battery.voltage_v * 1000) if battery else _UINT16_MAX
+        current_ca = int(battery.current_a * 100) if battery and math.isfinite(battery.current_a) else -1
+        remaining = int(round(battery.remaining * 100)) if battery and battery.remaining is not None else -1
+        errors = sum(ep.stats.bad for ep in vehicle.router.endpoints)
+        return mavlink.MAVLink_sys_status_message(
+            present, enabled, healthy, int(vehicle.loop_load_permille()), voltage_mv, current_ca, remaining,
+            0, min(errors, _UINT16_MAX), 0, 0, 0, 0, 0,
+        )
+
+    def global_position_int():
+        nav = vehicle.nav
+        if nav is None or not nav.position_ok:
+            return None
+        home_alt = vehicle.home.alt_m if vehicle.home else nav.alt_m
+        return mavlink.MAVLink_global_position_int_message(
+            boot_ms(), int(round(nav.lat_deg * 1e7)), int(round(nav.lon_deg * 1e7)),
+            int(round(nav.alt_m * 1000)), int(round((nav.alt_m - home_alt) * 1000)),
+            int(round(nav.vel_ned_m_s[0] * 100)), int(round(nav.vel_ned_m_s[1] * 100)),
+            int(round(nav.vel_ned_m_s[2] * 100)), cdeg_0_360(nav.yaw_rad),
+        )
+
+    def attitude():
+        nav = vehicle.nav
+        if nav is None:
+            return None
+        return mavlink.MAVLink_attitude_message(
+            boot_ms(), nav.roll_rad, nav.pitch_rad, nav.yaw_rad, *nav.rates_rad_s
+        )
+
+    def gps_raw_int():
+        gps = vehicle.gps
+        if gps is None:
+            return mavlink.MAVLink_gps_raw_int_message(
+                int(vehicle.clock.now_s() * 1e6), mavlink.GPS_FIX_TYPE_NO_GPS, 0, 0, 0,
+                _UINT16_MAX, _UINT16_MAX, _UINT16_MAX, _UINT16_MAX, 0,
+            )
+        speed = gps.ground_speed_m_s
+        return mavlink.MAVLink_gps_raw_int_message(
+            int(gps.time_s * 1e6), gps.fix_type, int(round(gps.lat_deg * 1e7)), int(round(gps.lon_deg * 1e7)),
+            int(round(gps.alt_m * 1000)),
+            min(int(gps.eph_m * 100), _UINT16_MAX) if math.isfinite(gps.eph_m) else _UINT16_MAX,
+            min(int(gps.epv_m * 100), _UINT16_MAX) if math.isfinite(gps.epv_m) else _UINT16_MAX,
+            int(round(speed * 100)), cdeg_0_360(gps.course_rad), gps.satellites,
+        )
+
+    def vfr_hud():
+        nav = vehicle.nav
+        if nav is None:
+            return None
+        speed = nav.ground_speed_m_s
+        heading_deg = cdeg_0_360(nav.yaw_rad) // 100
+        return mavlink.MAVLink_vfr_hud_message(
+            speed, speed, heading_deg, int(round(vehicle.actuators.throttle * 100)), nav.alt_m, -nav.vel_ned_m_s[2]
+        )
+
+    def battery_status():
+        battery = vehicle.battery
+        if battery is None:
+            return None
+        voltages = [min(int(battery.voltage_v * 1000), _UINT16_MAX - 1)] + [_UINT16_MAX] * 9
+        current_ca = int(battery.current_a * 100) if math.isfinite(battery.current_a) else -1
+        consumed = int(battery.consumed_mah) if math.isfinite(battery.consumed_mah) else -1
+        remaining = int(round(battery.remaining * 100)) if battery.remaining is not None else -1
+        return mavlink.MAVLink_battery_status_message(
+            0, mavlink.MAV_BATTERY_FUNCTION_ALL, mavlink.MAV_BATTERY_TYPE_LIPO, _INT16_MAX, voltages,
+            current_ca, consumed, -1, remaining,
+        )
+
+    def extended_sys_state():
+        landed = mavlink.MAV_LANDED_STATE_IN_AIR if vehicle.armed else mavlink.MAV_LANDED_STATE_ON_GROUND
+        return mavlink.MAVLink_extended_sys_state_message(mavlink.MAV_VTOL_STATE_UNDEFINED, landed)
+
+    def servo_output_raw():
+        pwm = servo_pwm(vehicle.actuators)
+        return mavlink.MAVLink_servo_output_raw_message(int(vehicle.clock.now_s() * 1e6) & 0xFFFFFFFF, 0, *pwm)
+
+    def rc_channels():
+        rc = vehicle.pilot.rc
+        if rc is None:
+            return None
+        channels = list(rc.channels_us[:18]) + [_UINT16_MAX] * (18 - min(len(rc.channels_us), 18))
+        return mavlink.MAVLink_rc_channels_message(boot_ms(), len(rc.channels_us), *channels, rc.rssi)
+
+    def system_time():
+        return mavlink.MAVLink_system_time_message(int(vehicle.unix_time_s() * 1e6), boot_ms())
+
+    def home_position():
+        home = vehicle.home
+        if home is None:
+            return None
+        return mavlink.MAVLink_home_position_message(
+            int(round(home.lat_deg * 1e7)), int(round(home.lon_deg * 1e7)), int(round(home.alt_m * 1000)),
+            0.0, 0.0, 0.0, [1.0, 0.0, 0.0, 0.0], 0.0, 0.0, 0.0, int(vehicle.clock.now_s() * 1e6),
+        )
+
+    def autopilot_version():
+        return mavlink.MAVLink_autopilot_version_message(
+            CAPABILITIES, version_word(), 0, 0, 0, b"\0" * 8, b"\0" * 8, b"\0" * 8, 0, 0, vehicle.uid, b"\0" * 18,
+        )
+
+    for name, builder in (
+        ("HEARTBEAT", heartbeat),
+        ("SYS_STATUS", sys_status),
+        ("GLOBAL_POSITION_INT", global_position_int),
+        ("ATTITUDE", attitude),
+        ("GPS_RAW_INT", gps_raw_int),
+        ("VFR_HUD", vfr_hud),
+        ("BATTERY_STATUS", battery_status),
+        ("EXTENDED_SYS_STATE", extended_sys_state),
+        ("SERVO_OUTPUT_RAW", servo_output_raw),
+        ("RC_CHANNELS", rc_channels),
+        ("SYSTEM_TIME", system_time),
+        ("HOME_POSITION", home_position),
+        ("AUTOPILOT_VERSION", autopilot_version),
+    ):
+        telemetry.add_builder(name, builder)
+
+
+def wall_clock_unix_s() -> float:
+    """The host's UNIX time (used once, to anchor SYSTEM_TIME)."""
+    return time.time()

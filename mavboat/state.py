@@ -1,0 +1,137 @@
+"""State that crosses module boundaries: frozen dataclasses in SI units.
+
+Frames: NED world, FRD body. Angles in radians, heading 0 = north, clockwise.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+
+@dataclass(frozen=True)
+class ImuSample:
+    """One IMU reading: specific force (m/s^2), body rates (rad/s), magnetic field (tesla)."""
+
+    time_s: float
+    accel_m_s2: np.ndarray
+    gyro_rad_s: np.ndarray
+    mag_t: np.ndarray
+    pressure_pa: float = 101325.0
+    temperature_c: float = 20.0
+
+
+@dataclass(frozen=True)
+class GpsFix:
+    """One GNSS solution. ``fix_type`` uses GPS_FIX_TYPE numbering (3 = 3D)."""
+
+    time_s: float
+    lat_deg: float
+    lon_deg: float
+    alt_m: float
+    vel_ned_m_s: tuple[float, float, float]
+    fix_type: int
+    satellites: int
+    eph_m: float
+    epv_m: float
+
+    @property
+    def has_fix(self) -> bool:
+        return self.fix_type >= 3
+
+    @property
+    def ground_speed_m_s(self) -> float:
+        return float(np.hypot(self.vel_ned_m_s[0], self.vel_ned_m_s[1]))
+
+    @property
+    def course_rad(self) -> float:
+        return float(np.arctan2(self.vel_ned_m_s[1], self.vel_ned_m_s[0]))
+
+
+@dataclass(frozen=True)
+class RcInput:
+    """RC receiver channels in microseconds (index 0 = channel 1)."""
+
+    time_s: float
+    channels_us: tuple[int, ...]
+    rssi: int = 255
+
+
+@dataclass(frozen=True)
+class BatteryState:
+    """Battery monitor reading. ``remaining`` is 0..1, or None when unknown."""
+
+    time_s: float
+    voltage_v: float
+    current_a: float
+    consumed_mah: float
+    remaining: float | None
+
+
+@dataclass(frozen=True)
+class NavState:
+    """The vehicle's best estimate of where it is and how it moves."""
+
+    time_s: float
+    lat_deg: float
+    lon_deg: float
+    alt_m: float
+    vel_ned_m_s: tuple[float, float, float]
+    roll_rad: float
+    pitch_rad: float
+    yaw_rad: float
+    rates_rad_s: tuple[float, float, float]
+    attitude_ok: bool
+    position_ok: bool
+
+    @property
+    def ground_speed_m_s(self) -> float:
+        return float(np.hypot(self.vel_ned_m_s[0], self.vel_ned_m_s[1]))
+
+
+@dataclass(frozen=True)
+class Setpoint:
+    """What a mode asks of control: a heading and speed, or direct rudder and throttle."""
+
+    heading_rad: float | None = None
+    speed_m_s: float | None = None
+    rudder: float | None = None
+    throttle: float | None = None
+
+
+@dataclass(frozen=True)
+class ActuatorCommand:
+    """Normalised outputs: rudder -1..1 (+ turns to starboard), throttle 0..1 (forward only)."""
+
+    rudder: float = 0.0
+    throttle: float = 0.0
+    servo_pwm_us: tuple[int, ...] = field(default=())
+
+    @staticmethod
+    def safe() -> "ActuatorCommand":
+        """Rudder centred, motor stopped."""
+        return ActuatorCommand(0.0, 0.0)
+
+
+@dataclass(frozen=True)
+class Home:
+    """Where the boat returns to: mission item 0 and HOME_POSITION."""
+
+    lat_deg: float
+    lon_deg: float
+    alt_m: float
+
+
+@dataclass(frozen=True)
+class SensorHealth:
+    """What SYS_STATUS reports as healthy, and whether the pre-arm checks pass."""
+
+    gyro: bool = False
+    accel: bool = False
+    mag: bool = False
+    gps: bool = False
+    ahrs: bool = False
+    rc: bool = False
+    battery: bool = False
+    prearm: bool = False

@@ -1,0 +1,379 @@
+"""The vehicle: one loop that reads sensors, estimates, runs the mode, drives the outputs.
+
+Composition root of the autopilot. Everything time-dependent reads the injected clock;
+in SITL every HIL_SENSOR is one tick, so a run is deterministic and as fast as the
+simulator allows. Nothing here blocks except the wait for the next sensor sample.
+"""
+
+from __future__ import annotations
+
+import logging
+import math
+import os
+import select
+import time
+import uuid
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Callable
+
+from mavboat import estimation, pilot
+from mavboat.clock import Clock
+from mavboat.estimation import StateEstimator
+from mavboat.hal.base import Backend
+from mavboat.link.router import Router
+from mavboat.mavlink import mavlink
+from mavboat.modes import HoldMode, ManualMode, Mode, ModeNumber
+from mavboat.params import ParamRegistry, ParamSpec, ParamStore, ParamType, ensure_dir
+from mavboat.pilot import PilotInput
+from mavboat.scheduler import Scheduler
+from mavboat.services.commands import ACCEPTED, CommandRequest, CommandResult, CommandService
+from mavboat.services.ftp import FtpNak
+from mavboat.services.param_service import ParamService
+from mavboat.services.reports import register_reports
+from mavboat.services.statustext import StatusText
+from mavboat.services.telemetry import Telemetry
+from mavboat.state import ActuatorCommand, BatteryState, GpsFix, Home, ImuSample, NavState, RcInput, SensorHealth
+from mission.store import atomic_write_bytes
+
+logger = logging.getLogger(__name__)
+
+PARAMS = (
+    ParamSpec("SYSID_THISMAV", ParamType.INT16, 1, 1, 255, "", "This boat's MAVLink system id", reboot_required=True),
+    ParamSpec("SYSID_MYGCS", ParamType.INT16, 255, 1, 255, "", "System id of the ground station whose heartbeats count"),
+    ParamSpec("INITIAL_MODE", ParamType.INT8, 0, 0, 15, "", "Mode at start (Rover numbers: 0 MANUAL, 4 HOLD)"),
+    ParamSpec("ARMING_CHECK", ParamType.INT8, 1, 0, 1, "", "1: refuse to arm when a pre-arm check fails"),
+)
+
+CONTROL_RATE_HZ = 50.0
+FORCE_ARM_MAGIC = 21196
+_IMU_TIMEOUT_S = 0.5
+
+
+@dataclass(frozen=True)
+class VehicleConfig:
+    """Deployment settings fixed for a run (the tunables are parameters)."""
+
+    sysid: int = 1
+    compid: int = 1
+    state_dir: Path = Path("state")
+
+
+@dataclass
+class LoopStats:
+    """CPU time spent in the loop, for SYS_STATUS load and the benchmark."""
+
+    cpu_s: float = 0.0
+    ticks: int = 0
+    window_cpu_s: float = 0.0
+    window_start_wall_s: float = field(default_factory=time.monotonic)
+    load_permille: float = 0.0
+
+
+class Vehicle:
+    """The autopilot: state, services and the loop, wired together."""
+
+    def __init__(self, config: VehicleConfig, clock: Clock, backend: Backend, router: Router) -> None:
+        self.config = config
+        self.clock = clock
+        self.backend = backend
+        self.router = router
+        self.uid = uuid.uuid5(uuid.NAMESPACE_URL, f"mavboat:{config.sysid}").int & 0xFFFFFFFFFFFFFFFF
+        self._wall_anchor = time.time() - clock.now_s()
+
+        self.params = ParamRegistry()
+        for module_params in (PARAMS, pilot.PARAMS, estimation.PARAMS):
+            self.params.declare_all(module_params)
+        ensure_dir(config.state_dir)
+        self.params.store = ParamStore(config.state_dir, atomic_write_bytes)
+        self.param_problems = self.params.store.load_into(self.params)
+
+        self.status = StatusText(router)
+        self.commands = CommandService(router, self.status.send)
+        self.telemetry = Telemetry(router, self.commands)
+        self.param_service = ParamService(router, self.params, self.status.warning)
+        self.ftp = FtpNak(router)
+        self.pilot = PilotInput(router, self.params)
+        self.estimator = StateEstimator(self.params)
+
+        self.armed = False
+        self.failsafe_active = False
+        self.home: Home | None = None
+        self.gps: GpsFix | None = None
+        self.battery: BatteryState | None = None
+        self.nav: NavState | None = None
+        self.health = SensorHealth()
+        self.actuators = ActuatorCommand.safe()
+        self.last_imu: ImuSample | None = None
+        self.loop_stats = LoopStats()
+
+        self.modes: dict[int, Mode] = {m.number: m for m in (ManualMode(), HoldMode())}
+        initial = int(self.params["INITIAL_MODE"])
+        self.mode: Mode = self.modes.get(initial, self.modes[ModeNumber.MANUAL])
+
+        register_reports(self.telemetry, self)
+        self._register_commands()
+        router.subscribe("SET_MODE", self._on_set_mode)
+
+        self.scheduler = Scheduler()
+        self.scheduler.add("control", CONTROL_RATE_HZ, self._control_step, budget_s=0.002)
+        self.scheduler.add("health", 10.0, self._health_step, budget_s=0.001)
+        self.scheduler.add("params", CONTROL_RATE_HZ, self.param_service.update, budget_s=0.002)
+        self.scheduler.add("telemetry", CONTROL_RATE_HZ, self.telemetry.update, budget_s=0.003)
+
+        for problem in self.param_problems:
+            self.status.warning(problem[-50:])
+
+    # ------------------------------------------------------------------ state
+    @property
+    def position_ok(self) -> bool:
+        """True while the position estimate can be trusted."""
+        return self.nav is not None and self.nav.position_ok
+
+    def unix_time_s(self) -> float:
+        """UNIX time for SYSTEM_TIME: the start instant plus vehicle time."""
+        return self._wall_anchor + self.clock.now_s()
+
+    def loop_load_permille(self) -> float:
+        """Share of one core the loop used over the last second of wall time, in permille."""
+        return self.loop_stats.load_permille
+
+    def heartbeat_message(self) -> mavlink.MAVLink_message:
+        """HEARTBEAT as ArduPilot Rover fills it for a boat."""
+        base_mode = mavlink.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED
+        if self.armed:
+            base_mode |= mavlink.MAV_MODE_FLAG_SAFETY_ARMED
+        if self.mode.uses_pilot_input:
+            base_mode |= mavlink.MAV_MODE_FLAG_MANUAL_INPUT_ENABLED
+        if self.mode.autonomous:
+            base_mode |= mavlink.MAV_MODE_FLAG_GUIDED_ENABLED | mavlink.MAV_MODE_FLAG_AUTO_ENABLED
+        if self.failsafe_active:
+            system_status = mavlink.MAV_STATE_CRITICAL
+        elif self.nav is None:
+            system_status = mavlink.MAV_STATE_BOOT
+        elif self.armed:
+            system_status = mavlink.MAV_STATE_ACTIVE
+        else:
+            system_status = mavlink.MAV_STATE_STANDBY
+        return mavlink.MAVLink_heartbeat_message(
+            mavlink.MAV_TYPE_SURFACE_BOAT, mavlink.MAV_AUTOPILOT_ARDUPILOTMEGA, base_mode,
+            int(self.mode.number), system_status, 3,
+        )
+
+    # ------------------------------------------------------------------ mode and arming
+    def set_mode(self, number: int, reason: str) -> str | None:
+        """Switch to mode ``number``; None on success, else why not (and announced)."""
+        mode = self.modes.get(number)
+        now = self.clock.now_s()
+        if mode is None:
+            return f"mode {number} not available"
+        if mode is self.mode:
+            return None
+        refusal = mode.enter(self, now)
+        if refusal:
+            self.status.warning(refusal)
+            return refusal
+        self.mode.exit(self, now)
+        self.mode = mode
+        logger.info("mode %s (%s)", mode.name, reason)
+        self.telemetry.send_now("HEARTBEAT")
+        return None
+
+    def prearm_failures(self) -> list[str]:
+        """Reasons the boat is not ready to arm (empty when it is)."""
+        failures = []
+        if not (self.health.gyro and self.health.accel):
+            failures.append("IMU not healthy")
+        if not self.health.ahrs:
+            failures.append("attitude estimate not healthy")
+        if not self.health.gps:
+            failures.append("no GPS fix")
+        if self.home is None:
+            failures.append("home not set")
+        return failures
+
+    def arm(self, force: bool = False) -> str | None:
+        """Arm; None on success, else the reason (pre-arm failure or a mode that may not be armed in)."""
+        if self.armed:
+            return None
+        if not self.mode.can_arm_in:
+            return f"cannot arm in {self.mode.name}"
+        if self.params["ARMING_CHECK"] and not force:
+            failures = self.prearm_failures()
+            if failures:
+                return "Arm: " + failures[0]
+        self.armed = True
+        self.status.info("Throttle armed")
+        self.telemetry.send_now("HEARTBEAT")
+        return None
+
+    def disarm(self, reason: str) -> None:
+        """Disarm: outputs go safe at once."""
+        if not self.armed:
+            return
+        self.armed = False
+        self.actuators = ActuatorCommand.safe()
+        self.status.info(f"Throttle disarmed ({reason})")
+        self.telemetry.send_now("HEARTBEAT")
+
+    def set_home(self, home: Home, reason: str) -> None:
+        """Move home; ground stations hear of it at once."""
+        self.home = home
+        logger.info("home %.7f %.7f (%s)", home.lat_deg, home.lon_deg, reason)
+        self.telemetry.send_now("HOME_POSITION")
+
+    # ------------------------------------------------------------------ commands
+    def _register_commands(self) -> None:
+        register = self.commands.register
+        register(mavlink.MAV_CMD_COMPONENT_ARM_DISARM, self._cmd_arm_disarm)
+        register(mavlink.MAV_CMD_DO_SET_MODE, self._cmd_set_mode)
+        register(mavlink.MAV_CMD_GET_HOME_POSITION, self._cmd_get_home)
+        register(mavlink.MAV_CMD_REQUEST_AUTOPILOT_CAPABILITIES, self._cmd_capabilities)
+        register(mavlink.MAV_CMD_DO_SET_HOME, self._cmd_set_home)
+
+    def _cmd_arm_disarm(self, request: CommandRequest) -> CommandResult:
+        want_armed = (request.param(1) or 0.0) >= 0.5
+        force = request.param(2) == FORCE_ARM_MAGIC
+        if not want_armed:
+            self.disarm("ground station")
+            return ACCEPTED
+        refusal = self.arm(force=force)
+        if refusal:
+            return CommandResult(mavlink.MAV_RESULT_FAILED, refusal)
+        return ACCEPTED
+
+    def _cmd_set_mode(self, request: CommandRequest) -> CommandResult:
+        base_mode = int(request.param(1) or 0)
+        custom_mode = request.param(2)
+        if not base_mode & mavlink.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED or custom_mode is None:
+            return CommandResult(mavlink.MAV_RESULT_DENIED, "set mode: only custom modes are supported")
+        refusal = self.set_mode(int(custom_mode), "ground station")
+        if refusal:
+            return CommandResult(mavlink.MAV_RESULT_DENIED)
+        return ACCEPTED
+
+    def _on_set_mode(self, ep, msg) -> None:
+        if msg.target_system not in (0, self.router.sysid):
+            return
+        if msg.base_mode & mavlink.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED:
+            refusal = self.set_mode(int(msg.custom_mode), "ground station")
+            result = CommandResult(mavlink.MAV_RESULT_DENIED if refusal else mavlink.MAV_RESULT_ACCEPTED)
+        else:
+            result = CommandResult(mavlink.MAV_RESULT_DENIED, "set mode: only custom modes are supported")
+        # ArduPilot answers SET_MODE with a COMMAND_ACK for command 11.
+        self.commands.acknowledge(ep, mavlink.MAVLINK_MSG_ID_SET_MODE, result, msg.get_srcSystem(), msg.get_srcComponent())
+
+    def _cmd_get_home(self, request: CommandRequest) -> CommandResult:
+        if not self.telemetry.send_now("HOME_POSITION", request.endpoint):
+            return CommandResult(mavlink.MAV_RESULT_FAILED)
+        return ACCEPTED
+
+    def _cmd_capabilities(self, request: CommandRequest) -> CommandResult:
+        self.telemetry.send_now("AUTOPILOT_VERSION", request.endpoint)
+        return ACCEPTED
+
+    def _cmd_set_home(self, request: CommandRequest) -> CommandResult:
+        if (request.param(1) or 0.0) >= 0.5:
+            if not self.position_ok:
+                return CommandResult(mavlink.MAV_RESULT_FAILED, "set home: no position")
+            self.set_home(Home(self.nav.lat_deg, self.nav.lon_deg, self.nav.alt_m), "here")
+            return ACCEPTED
+        lat, lon = request.lat_deg, request.lon_deg
+        if lat is None or lon is None or not (-90 <= lat <= 90 and -180 <= lon <= 180) or (lat == 0 and lon == 0):
+            return CommandResult(mavlink.MAV_RESULT_DENIED, "set home: invalid position")
+        alt = request.param(7)
+        self.set_home(Home(lat, lon, alt if alt is not None else 0.0), "ground station")
+        return ACCEPTED
+
+    # ------------------------------------------------------------------ the loop
+    def on_event(self, event) -> None:
+        """Take one sensor event from the backend; an IMU sample is one tick of the loop."""
+        if isinstance(event, ImuSample):
+            self.tick(event)
+        elif isinstance(event, GpsFix):
+            self.gps = event
+            self.estimator.on_gps(event)
+            if self.home is None and event.has_fix and not self.armed:
+                self.set_home(Home(event.lat_deg, event.lon_deg, event.alt_m), "first GPS fix")
+        elif isinstance(event, RcInput):
+            self.pilot.update_rc(event)
+        elif isinstance(event, BatteryState):
+            self.battery = event
+
+    def tick(self, sample: ImuSample) -> None:
+        """One loop iteration at the IMU's time: estimate, run due tasks, write outputs."""
+        self.clock.advance_to(sample.time_s)  # type: ignore[attr-defined]
+        now = self.clock.now_s()
+        self.last_imu = sample
+        self.pilot.set_time(now)
+        self.estimator.on_imu(sample)
+        self.nav = self.estimator.nav_state(now)
+        self.scheduler.run_due(now)
+        self.backend.write(self.actuators, self.armed)
+
+    def _control_step(self, now_s: float) -> None:
+        setpoint = self.mode.update(self, now_s)
+        if not self.armed:
+            self.actuators = ActuatorCommand.safe()
+            return
+        rudder = setpoint.rudder if setpoint.rudder is not None else 0.0
+        throttle = setpoint.throttle if setpoint.throttle is not None else 0.0
+        self.actuators = ActuatorCommand(
+            rudder=max(-1.0, min(1.0, rudder)), throttle=max(0.0, min(1.0, throttle))
+        )
+
+    def _health_step(self, now_s: float) -> None:
+        imu = self.last_imu
+        imu_fresh = imu is not None and now_s - imu.time_s <= _IMU_TIMEOUT_S
+        est = self.estimator.attitude
+        gyro_ok = imu_fresh and bool(all(math.isfinite(v) for v in imu.gyro_rad_s))
+        accel_ok = imu_fresh and bool(all(math.isfinite(v) for v in imu.accel_m_s2))
+        mag_ok = imu_fresh and est is not None and bool(est.mag_accepted)
+        health = SensorHealth(
+            gyro=gyro_ok, accel=accel_ok, mag=mag_ok,
+            gps=self.estimator.position_ok(now_s),
+            ahrs=est is not None and bool(est.healthy),
+            rc=self.pilot.rc_fresh(now_s),
+            battery=self.battery is not None,
+        )
+        self.health = health
+        prearm = not self.prearm_failures()
+        if prearm != self.health.prearm:
+            self.health = SensorHealth(**{**health.__dict__, "prearm": prearm})
+
+    def run(self, should_stop: Callable[[], bool], wait_s: float = 0.1) -> None:
+        """Serve until ``should_stop()``: wait on the backend and the links, handle what arrives."""
+        backend_fds = set(self.backend.fds())
+        stats = self.loop_stats
+        while not should_stop():
+            fds = list(backend_fds) + self.router.fds()
+            try:
+                readable, _, _ = select.select(fds, [], [], wait_s)
+            except InterruptedError:
+                continue
+            started = time.process_time()
+            if backend_fds.intersection(readable):
+                for event in self.backend.poll():
+                    self.on_event(event)
+            link_ready = [fd for fd in readable if fd not in backend_fds]
+            if link_ready:
+                self.router.poll(link_ready)
+            spent = time.process_time() - started
+            stats.cpu_s += spent
+            stats.window_cpu_s += spent
+            wall = time.monotonic()
+            if wall - stats.window_start_wall_s >= 1.0:
+                stats.load_permille = 1000.0 * stats.window_cpu_s / (wall - stats.window_start_wall_s)
+                stats.window_cpu_s = 0.0
+                stats.window_start_wall_s = wall
+
+    def close(self) -> None:
+        """Outputs safe, links closed."""
+        self.actuators = ActuatorCommand.safe()
+        self.router.close()
+        self.backend.close()
+
+
+def default_state_dir() -> Path:
+    """``$MAVBOAT_STATE_DIR`` or ``./state``."""
+    return Path(os.environ.get("MAVBOAT_STATE_DIR", "state"))
