@@ -17,24 +17,42 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Callable
 
-from mavboat import estimation, pilot
-from mavboat.clock import Clock
+from mavboat import estimation, mission_runner, pilot
+from mavboat.clock import Clock, MonotonicClock
+from mavboat.control import speed, steering
+from mavboat.control.speed import SeedSpeedPid, SpeedController
+from mavboat.control.steering import HeadingController, SeedRudderPid
 from mavboat.estimation import StateEstimator
 from mavboat.hal.base import Backend
 from mavboat.link.router import Router
 from mavboat.mavlink import mavlink
+from mavboat.mission_runner import MissionRunner
 from mavboat.modes import HoldMode, ManualMode, Mode, ModeNumber
+from mavboat.modes.auto import AutoMode
+from mavboat.modes.guided import GuidedMode
+from mavboat.modes.loiter import LoiterMode
+from mavboat.modes.rtl import RtlMode
+from mavboat.navigation import line_of_sight, seed, station
+from mavboat.navigation.base import Guidance, Navigator
+from mavboat.navigation.line_of_sight import LineOfSightNavigator
+from mavboat.navigation.seed import SeedNavigator
 from mavboat.params import ParamRegistry, ParamSpec, ParamStore, ParamType, ensure_dir
 from mavboat.pilot import PilotInput
 from mavboat.scheduler import Scheduler
 from mavboat.services.commands import ACCEPTED, CommandRequest, CommandResult, CommandService
+from mavboat.services import nav_commands
 from mavboat.services.ftp import FtpNak
+from mavboat.services.mission_service import MissionService
+from mavboat.services.nav_commands import NavCommands
 from mavboat.services.param_service import ParamService
 from mavboat.services.reports import register_reports
 from mavboat.services.statustext import StatusText
 from mavboat.services.telemetry import Telemetry
 from mavboat.state import ActuatorCommand, BatteryState, GpsFix, Home, ImuSample, NavState, RcInput, SensorHealth
-from mission.store import atomic_write_bytes
+from mission.geodesy import GeoPoint
+from mission.items import Mission, MissionType
+from mission.legs import Leg
+from mission.store import MissionStore, atomic_write_bytes
 
 logger = logging.getLogger(__name__)
 
@@ -43,7 +61,12 @@ PARAMS = (
     ParamSpec("SYSID_MYGCS", ParamType.INT16, 255, 1, 255, "", "System id of the ground station whose heartbeats count"),
     ParamSpec("INITIAL_MODE", ParamType.INT8, 0, 0, 15, "", "Mode at start (Rover numbers: 0 MANUAL, 4 HOLD)"),
     ParamSpec("ARMING_CHECK", ParamType.INT8, 1, 0, 1, "", "1: refuse to arm when a pre-arm check fails"),
+    ParamSpec("NAV_TYPE", ParamType.INT8, 0, 0, 1, "",
+              "Navigation and control: 0 = line-of-sight + PID (default), 1 = the seed thesis' baseline"),
 )
+
+_PARAM_GROUPS = (PARAMS, pilot.PARAMS, estimation.PARAMS, mission_runner.PARAMS, station.PARAMS,
+                 line_of_sight.PARAMS, seed.PARAMS, steering.PARAMS, speed.PARAMS, nav_commands.PARAMS)
 
 CONTROL_RATE_HZ = 50.0
 FORCE_ARM_MAGIC = 21196
@@ -82,7 +105,7 @@ class Vehicle:
         self._wall_anchor = time.time() - clock.now_s()
 
         self.params = ParamRegistry()
-        for module_params in (PARAMS, pilot.PARAMS, estimation.PARAMS):
+        for module_params in _PARAM_GROUPS:
             self.params.declare_all(module_params)
         ensure_dir(config.state_dir)
         self.params.store = ParamStore(config.state_dir, atomic_write_bytes)
@@ -107,17 +130,38 @@ class Vehicle:
         self.last_imu: ImuSample | None = None
         self.loop_stats = LoopStats()
 
-        self.modes: dict[int, Mode] = {m.number: m for m in (ManualMode(), HoldMode())}
+        self.navigators: dict[int, Navigator] = {0: LineOfSightNavigator(self.params), 1: SeedNavigator(self.params)}
+        self.heading_controller = HeadingController(self.params)
+        self.speed_controller = SpeedController(self.params)
+        self.seed_rudder = SeedRudderPid(self.params)
+        self.seed_speed = SeedSpeedPid(self.params)
+        self.guidance: Guidance | None = None
+        self.servo_pwm_us: dict[int, int] = {}
+        self._last_control_s: float | None = None
+
+        self.modes: dict[int, Mode] = {
+            m.number: m for m in (ManualMode(), HoldMode(), LoiterMode(), AutoMode(), RtlMode(), GuidedMode())
+        }
         initial = int(self.params["INITIAL_MODE"])
         self.mode: Mode = self.modes.get(initial, self.modes[ModeNumber.MANUAL])
 
+        self.missions = MissionRunner(self)
+        self.mission_service = MissionService(
+            router, MissionStore(config.state_dir), MonotonicClock(), lambda: self.home,
+            self._on_mission_change, self.status.warning)
+        self.missions.load(self.mission_service.missions[MissionType.MISSION])
+        self.nav_commands = NavCommands(self)
+
         register_reports(self.telemetry, self)
+        self.telemetry.add_builder("MISSION_CURRENT", self.missions.mission_current_message)
+        self.telemetry.add_builder("NAV_CONTROLLER_OUTPUT", self._nav_controller_output)
         self._register_commands()
         router.subscribe("SET_MODE", self._on_set_mode)
 
         self.scheduler = Scheduler()
         self.scheduler.add("control", CONTROL_RATE_HZ, self._control_step, budget_s=0.002)
         self.scheduler.add("health", 10.0, self._health_step, budget_s=0.001)
+        self.scheduler.add("missions", 10.0, self._mission_step, budget_s=0.002)
         self.scheduler.add("params", CONTROL_RATE_HZ, self.param_service.update, budget_s=0.002)
         self.scheduler.add("telemetry", CONTROL_RATE_HZ, self.telemetry.update, budget_s=0.003)
 
@@ -129,6 +173,48 @@ class Vehicle:
     def position_ok(self) -> bool:
         """True while the position estimate can be trusted."""
         return self.nav is not None and self.nav.position_ok
+
+    @property
+    def seed_baseline(self) -> bool:
+        """True when NAV_TYPE selects the seed thesis' navigator and controllers."""
+        return bool(self.params["NAV_TYPE"])
+
+    @property
+    def navigator(self) -> Navigator:
+        """The navigator NAV_TYPE selects."""
+        return self.navigators[int(self.params["NAV_TYPE"])]
+
+    def guide(self, leg: Leg) -> Guidance:
+        """One guidance step along ``leg`` from the current estimate (kept for telemetry)."""
+        self.guidance = self.navigator.guide(leg, self.nav, 1.0 / CONTROL_RATE_HZ)
+        return self.guidance
+
+    def guided_go_to(self, lat_deg: float, lon_deg: float, speed_m_s: float | None) -> str | None:
+        """Send the boat to a point in GUIDED; None on success, else why not."""
+        if self.mode.number != ModeNumber.GUIDED:
+            return "not in GUIDED"
+        if not (-90 <= lat_deg <= 90 and -180 <= lon_deg <= 180):
+            return "go to: invalid position"
+        self.mode.go_to(self, lat_deg, lon_deg, speed_m_s)
+        return None
+
+    def change_speed(self, speed_m_s: float) -> str | None:
+        """DO_CHANGE_SPEED as a command: the running leg takes the new speed."""
+        if self.mode.number == ModeNumber.GUIDED and self.mode.leg is not None:
+            self.mode.go_to(self, self.mode.leg.target.lat_deg, self.mode.leg.target.lon_deg, speed_m_s)
+            return None
+        if self.mode.number == ModeNumber.RTL:
+            self.params.set("RTL_SPEED", speed_m_s)
+            self.mode.enter(self, self.clock.now_s())
+            return None
+        if self.mode.number == ModeNumber.AUTO:
+            self.params.set("WP_SPEED", speed_m_s)
+            return None
+        return f"change speed: not in AUTO, GUIDED or RTL"
+
+    def set_servo(self, channel: int, pwm_us: int) -> None:
+        """Hold an auxiliary servo output (bait release and the like) at ``pwm_us``."""
+        self.servo_pwm_us[channel] = pwm_us
 
     def unix_time_s(self) -> float:
         """UNIX time for SYSTEM_TIME: the start instant plus vehicle time."""
@@ -219,6 +305,8 @@ class Vehicle:
     def set_home(self, home: Home, reason: str) -> None:
         """Move home; ground stations hear of it at once."""
         self.home = home
+        if self.missions.sequencer is not None:
+            self.missions.sequencer.set_home(GeoPoint(home.lat_deg, home.lon_deg))
         logger.info("home %.7f %.7f (%s)", home.lat_deg, home.lon_deg, reason)
         self.telemetry.send_now("HOME_POSITION")
 
@@ -286,11 +374,20 @@ class Vehicle:
         return ACCEPTED
 
     # ------------------------------------------------------------------ the loop
-    def on_event(self, event) -> None:
-        """Take one sensor event from the backend; an IMU sample is one tick of the loop."""
+    def on_events(self, events) -> None:
+        """Take a batch of sensor events; then answer the backend once (one lockstep frame)."""
+        ticked = False
+        for event in events:
+            ticked = self.on_event(event) or ticked
+        if ticked:
+            self.backend.write(self.actuators, self.armed)
+
+    def on_event(self, event) -> bool:
+        """Take one sensor event from the backend; an IMU sample is one tick of the loop (True)."""
         if isinstance(event, ImuSample):
             self.tick(event)
-        elif isinstance(event, GpsFix):
+            return True
+        if isinstance(event, GpsFix):
             self.gps = event
             self.estimator.on_gps(event)
             if self.home is None and event.has_fix and not self.armed:
@@ -299,6 +396,7 @@ class Vehicle:
             self.pilot.update_rc(event)
         elif isinstance(event, BatteryState):
             self.battery = event
+        return False
 
     def tick(self, sample: ImuSample) -> None:
         """One loop iteration at the IMU's time: estimate, run due tasks, write outputs."""
@@ -309,17 +407,55 @@ class Vehicle:
         self.estimator.on_imu(sample)
         self.nav = self.estimator.nav_state(now)
         self.scheduler.run_due(now)
-        self.backend.write(self.actuators, self.armed)
+
+    def _on_mission_change(self, mission_type: MissionType, mission: Mission) -> None:
+        if mission_type == MissionType.MISSION:
+            self.missions.load(mission)
+
+    def _mission_step(self, now_s: float) -> None:
+        self.mission_service.update(now_s)
+        self.nav_commands.check_rc_switch(now_s)
 
     def _control_step(self, now_s: float) -> None:
+        dt = now_s - self._last_control_s if self._last_control_s is not None else 1.0 / CONTROL_RATE_HZ
+        self._last_control_s = now_s
+        self.guidance = None
         setpoint = self.mode.update(self, now_s)
+        rudder = setpoint.rudder if setpoint.rudder is not None else 0.0
+        throttle = setpoint.throttle if setpoint.throttle is not None else 0.0
+        nav = self.nav
+        if setpoint.heading_rad is not None and nav is not None:
+            if self.seed_baseline:
+                rudder = self.seed_rudder.update(setpoint.heading_rad, nav.yaw_rad, now_s).rudder
+            else:
+                rudder = self.heading_controller.update(
+                    setpoint.heading_rad, nav.yaw_rad, nav.rates_rad_s[2], nav.ground_speed_m_s, dt).rudder
+        if setpoint.speed_m_s is not None and nav is not None:
+            if self.seed_baseline:
+                throttle = self.seed_speed.update(setpoint.speed_m_s, nav.ground_speed_m_s, now_s).throttle
+            else:
+                throttle = self.speed_controller.update(setpoint.speed_m_s, nav.ground_speed_m_s, dt).throttle
+        else:
+            for controller in (self.heading_controller, self.speed_controller, self.seed_rudder, self.seed_speed):
+                controller.reset()
         if not self.armed:
             self.actuators = ActuatorCommand.safe()
             return
-        rudder = setpoint.rudder if setpoint.rudder is not None else 0.0
-        throttle = setpoint.throttle if setpoint.throttle is not None else 0.0
         self.actuators = ActuatorCommand(
-            rudder=max(-1.0, min(1.0, rudder)), throttle=max(0.0, min(1.0, throttle))
+            rudder=max(-1.0, min(1.0, rudder)), throttle=max(0.0, min(1.0, throttle)),
+            servo_pwm_us=tuple(self.servo_pwm_us.get(ch, 0) for ch in range(1, 17)),
+        )
+
+    def _nav_controller_output(self):
+        guidance = self.guidance
+        nav = self.nav
+        if guidance is None or nav is None:
+            return None
+        bearing_deg = int(round(math.degrees(guidance.bearing_rad)))
+        return mavlink.MAVLink_nav_controller_output_message(
+            math.degrees(nav.roll_rad), math.degrees(nav.pitch_rad), int(round(math.degrees(guidance.heading_rad))),
+            bearing_deg, min(int(guidance.distance_m), 65535), 0.0, 0.0,
+            0.0 if math.isnan(guidance.cross_track_m) else guidance.cross_track_m,
         )
 
     def _health_step(self, now_s: float) -> None:
@@ -353,8 +489,7 @@ class Vehicle:
                 continue
             started = time.process_time()
             if backend_fds.intersection(readable):
-                for event in self.backend.poll():
-                    self.on_event(event)
+                self.on_events(self.backend.poll())
             link_ready = [fd for fd in readable if fd not in backend_fds]
             if link_ready:
                 self.router.poll(link_ready)

@@ -92,24 +92,31 @@ class HilBackend:
     def poll(self) -> list[SensorEvent]:
         events: list[SensorEvent] = []
         for msg in self._endpoint.receive():
-            kind = msg.get_type()
-            if kind == "HIL_SENSOR":
-                if msg.time_usec == self._answered_usec and self._last_reply is not None:
-                    self._endpoint.send(self._last_reply)  # our answer was lost: say it again
-                    continue
-                if msg.time_usec <= self._answered_usec or msg.time_usec == self._pending_sensor_usec:
-                    continue  # a stale or repeated step
-                sample = imu_from_hil(msg)
-                self._pending_sensor_usec = msg.time_usec
-                self._last_time_s = sample.time_s
-                events.append(sample)
-            elif kind == "HIL_GPS":
-                events.append(gps_from_hil(msg))
-            elif kind == "HIL_RC_INPUTS_RAW":
-                events.append(rc_from_hil(msg))
-            elif kind == "BATTERY_STATUS":
-                events.append(battery_from_status(msg, self._last_time_s))
+            event = self.convert(msg)
+            if event is not None:
+                events.append(event)
         return events
+
+    def convert(self, msg: mavlink.MAVLink_message) -> SensorEvent | None:
+        """The sensor event a simulator message carries (None for repeats and other messages)."""
+        kind = msg.get_type()
+        if kind == "HIL_SENSOR":
+            if msg.time_usec == self._answered_usec and self._last_reply is not None:
+                self._endpoint.send(self._last_reply)  # our answer was lost: say it again
+                return None
+            if msg.time_usec <= self._answered_usec or msg.time_usec == self._pending_sensor_usec:
+                return None  # a stale or repeated step
+            sample = imu_from_hil(msg)
+            self._pending_sensor_usec = msg.time_usec
+            self._last_time_s = sample.time_s
+            return sample
+        if kind == "HIL_GPS":
+            return gps_from_hil(msg)
+        if kind == "HIL_RC_INPUTS_RAW":
+            return rc_from_hil(msg)
+        if kind == "BATTERY_STATUS":
+            return battery_from_status(msg, self._last_time_s)
+        return None
 
     def write(self, command: ActuatorCommand, armed: bool) -> None:
         if self._pending_sensor_usec is None:

@@ -38,6 +38,8 @@ DEFAULT_INTERVALS_S: dict[str, float] = {
     "RC_CHANNELS": 0.5,
     "SYSTEM_TIME": 2.0,
     "HOME_POSITION": 10.0,
+    "MISSION_CURRENT": 1.0,
+    "NAV_CONTROLLER_OUTPUT": 0.5,
 }
 
 # REQUEST_DATA_STREAM groups, as ArduPilot fills them.

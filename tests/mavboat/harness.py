@@ -77,13 +77,15 @@ class Bench:
         for _ in range(steps):
             self.time_s = round(self.time_s + 0.01, 6)
             step = int(round(self.time_s / 0.01))
+            events = []
             if step % 10 == 0:
                 if self.with_gps:
-                    self.vehicle.on_event(GpsFix(self.time_s, LAKE[0], LAKE[1], 200.0, (0.0, 0.0, 0.0), 3, 10, 1.2, 2.0))
-                self.vehicle.on_event(BatteryState(self.time_s, 24.0, 1.0, 10.0, 0.9))
+                    events.append(GpsFix(self.time_s, LAKE[0], LAKE[1], 200.0, (0.0, 0.0, 0.0), 3, 10, 1.2, 2.0))
+                events.append(BatteryState(self.time_s, 24.0, 1.0, 10.0, 0.9))
                 if self.with_rc:
-                    self.vehicle.on_event(RcInput(self.time_s, tuple(self.rc_channels)))
-            self.vehicle.on_event(level_imu(self.time_s, heading_rad))
+                    events.append(RcInput(self.time_s, tuple(self.rc_channels)))
+            events.append(level_imu(self.time_s, heading_rad))
+            self.vehicle.on_events(events)
             if step % 5 == 0:
                 self.router.poll()
 
@@ -102,8 +104,10 @@ class Bench:
 
         Messages of other kinds read on the way are kept for later calls, in order.
         """
+        kinds = (kind,) if isinstance(kind, str) else tuple(kind)
+
         def matches(msg):
-            return msg.get_type() == kind and (condition is None or condition(msg))
+            return msg.get_type() in kinds and (condition is None or condition(msg))
 
         for index, msg in enumerate(self._backlog):
             if matches(msg):

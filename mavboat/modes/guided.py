@@ -1,0 +1,65 @@
+"""GUIDED: go where the ground station points (DO_REPOSITION, SET_POSITION_TARGET_GLOBAL_INT,
+a "go here" MISSION_ITEM), then keep station; with no target yet, keep station where it is."""
+
+from __future__ import annotations
+
+import math
+from typing import TYPE_CHECKING
+
+from mission.geodesy import GeoPoint
+from mission.legs import Leg
+from mavboat.mavlink import mavlink
+from mavboat.modes.base import Mode, ModeNumber
+from mavboat.navigation.station import DRIFT, station_keep
+from mavboat.state import Setpoint
+
+if TYPE_CHECKING:
+    from mavboat.vehicle import Vehicle
+
+
+class GuidedMode(Mode):
+    """Go to the latest target; MISSION_ITEM_REACHED(0) on arrival, as Rover sends."""
+
+    number = ModeNumber.GUIDED
+    needs_position = True
+    autonomous = True
+
+    def __init__(self) -> None:
+        self.leg: Leg | None = None
+        self.arrived = False
+        self.hold_at: GeoPoint | None = None
+
+    def enter(self, vehicle: "Vehicle", now_s: float) -> str | None:
+        refusal = super().enter(vehicle, now_s)
+        if refusal:
+            return refusal
+        self.leg = None
+        self.arrived = False
+        self.hold_at = GeoPoint(vehicle.nav.lat_deg, vehicle.nav.lon_deg)
+        return None
+
+    def go_to(self, vehicle: "Vehicle", lat_deg: float, lon_deg: float, speed_m_s: float | None) -> None:
+        """Sail to the point from where the boat is now."""
+        speed = speed_m_s if speed_m_s and speed_m_s > 0 else float(vehicle.params["WP_SPEED"])
+        self.leg = Leg(
+            seq=0, command=mavlink.MAV_CMD_NAV_WAYPOINT,
+            origin=GeoPoint(vehicle.nav.lat_deg, vehicle.nav.lon_deg), target=GeoPoint(lat_deg, lon_deg),
+            acceptance_radius_m=float(vehicle.params["WP_RADIUS"]), hold_time_s=math.inf, speed_m_s=speed,
+        )
+        self.arrived = False
+        vehicle.navigator.reset()
+
+    def update(self, vehicle: "Vehicle", now_s: float) -> Setpoint:
+        nav = vehicle.nav
+        if not nav.position_ok:
+            return DRIFT
+        if self.leg is None:
+            return station_keep(self.hold_at.lat_deg, self.hold_at.lon_deg, nav, vehicle.params)
+        if not self.arrived and vehicle.navigator.reached(self.leg, GeoPoint(nav.lat_deg, nav.lon_deg)):
+            self.arrived = True
+            vehicle.router.broadcast(mavlink.MAVLink_mission_item_reached_message(0))
+            vehicle.status.info("Reached destination")
+        if self.arrived:
+            return station_keep(self.leg.target.lat_deg, self.leg.target.lon_deg, nav, vehicle.params)
+        guidance = vehicle.guide(self.leg)
+        return Setpoint(heading_rad=guidance.heading_rad, speed_m_s=guidance.speed_m_s)
