@@ -1,0 +1,105 @@
+"""`python -m sitl`: run the physics process against a vehicle's HIL port.
+
+Bad arguments or a bad scenario print one line, `sitl: error: <what>`, and exit with 2.
+SIGINT and SIGTERM stop the run with exit status 0.
+"""
+
+import argparse
+import dataclasses
+import logging
+import math
+import signal
+import sys
+from types import FrameType
+from typing import NoReturn
+
+from sitl.hil import HilRunner, StopRequested, open_link
+from sitl.scenario import DEFAULT_SCENARIO_PATH, Scenario, ScenarioError, load_scenario, parse_scenario
+from sitl.simulation import Simulation
+
+logger = logging.getLogger("sitl")
+
+
+class _OneLineParser(argparse.ArgumentParser):
+    def error(self, message: str) -> NoReturn:
+        self.exit(2, f"{self.prog}: error: {message}\n")
+
+
+def _parser() -> argparse.ArgumentParser:
+    parser = _OneLineParser(prog="sitl", description="mavboat physics process (PX4 HIL MAVLink, lockstep).")
+    parser.add_argument("--connect", required=True, metavar="URL", help="pymavlink URL of the vehicle's HIL port")
+    parser.add_argument("--truth", metavar="URL", help="pymavlink URL for ground truth (HIL_STATE_QUATERNION)")
+    parser.add_argument("--scenario", metavar="FILE", help=f"scenario TOML (default {DEFAULT_SCENARIO_PATH.name})")
+    parser.add_argument("--home", metavar="LAT,LON,ALT,HEADING", help="start pose overriding [start] (deg, m)")
+    parser.add_argument("--speedup", type=float, default=1.0, help="1 = real time, 0 = as fast as lockstep allows")
+    parser.add_argument("--seed", type=int, help="random seed, overriding the scenario's")
+    parser.add_argument("--sysid", type=int, default=1, help="MAVLink system id (default 1)")
+    return parser
+
+
+def _fail(message: str) -> NoReturn:
+    sys.stderr.write(f"sitl: error: {message}\n")
+    raise SystemExit(2)
+
+
+def _scenario(args: argparse.Namespace) -> Scenario:
+    scenario = load_scenario(args.scenario) if args.scenario else Scenario.default()
+    if args.home is not None:
+        parts = args.home.split(",")
+        if len(parts) != 4:
+            _fail(f"--home: expected LAT,LON,ALT,HEADING, got {args.home!r}")
+        try:
+            lat, lon, alt, heading = (float(part) for part in parts)
+        except ValueError:
+            _fail(f"--home: not four numbers: {args.home!r}")
+        start = parse_scenario(
+            {"start": {"lat_deg": lat, "lon_deg": lon, "alt_m": alt, "heading_deg": heading}}, "--home"
+        ).start
+        scenario = dataclasses.replace(scenario, start=start)
+    return scenario
+
+
+def _stop(signum: int, frame: FrameType | None) -> None:
+    raise StopRequested(signal.Signals(signum).name)
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Parse arguments, open the links and run until stopped; returns the exit status."""
+    args = _parser().parse_args(argv)
+    if not (math.isfinite(args.speedup) and args.speedup >= 0.0):
+        _fail(f"--speedup must be a finite number >= 0, got {args.speedup}")
+    if args.seed is not None and args.seed < 0:
+        _fail(f"--seed must be >= 0, got {args.seed}")
+    if not 1 <= args.sysid <= 255:
+        _fail(f"--sysid must be within 1..255, got {args.sysid}")
+    try:
+        scenario = _scenario(args)
+    except ScenarioError as exc:
+        _fail(str(exc))
+    logging.basicConfig(level=logging.INFO, format="sitl: %(message)s")
+    signal.signal(signal.SIGINT, _stop)
+    signal.signal(signal.SIGTERM, _stop)
+    links = []
+    try:
+        try:
+            vehicle = open_link(args.connect, args.sysid)
+            links.append(vehicle)
+            truth = open_link(args.truth, args.sysid) if args.truth else None
+            if truth is not None:
+                links.append(truth)
+        except (OSError, ValueError) as exc:
+            _fail(f"cannot open link: {exc}")
+        sim = Simulation(scenario, seed=args.seed)
+        seed = scenario.seed if args.seed is None else args.seed
+        logger.info("HIL on %s, seed %d, speedup %g", args.connect, seed, args.speedup)
+        HilRunner(sim, vehicle, truth, args.speedup).run()
+    except (StopRequested, KeyboardInterrupt):
+        return 0
+    finally:
+        for link in links:
+            link.close()
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,94 @@
+"""The whole system in one process: the simulator stepped directly, the vehicle fed its HIL messages.
+
+The messages are the ones ``python -m sitl`` sends, decoded by the vehicle's own HIL backend,
+so the conversion path is the real one; only the UDP hop is left out, which makes a
+five-cycle mission a few seconds of test time.
+"""
+
+from __future__ import annotations
+
+import os
+
+os.environ.setdefault("MAVLINK20", "1")
+
+from mavboat.clock import SimClock
+from mavboat.hal.sitl import HilBackend
+from mavboat.link.endpoint import Endpoint
+from mavboat.link.router import Router
+from mavboat.mavlink import mavlink
+from mavboat.vehicle import Vehicle, VehicleConfig
+from sitl.hil import commands_from_controls, sensor_messages
+from sitl.scenario import Scenario
+from sitl.simulation import Simulation
+
+
+class _Wire:
+    """Stands for the HIL socket: keeps what the vehicle sends."""
+
+    fd = None
+    url = "in-process"
+
+    def __init__(self) -> None:
+        self.sent: list = []
+
+    def send(self, msg) -> None:
+        self.sent.append(msg)
+
+    def receive(self) -> list:
+        return []
+
+    def close(self) -> None:
+        pass
+
+
+class ClosedLoop:
+    """A Simulation and a Vehicle in lockstep, with a loopback ground-station port."""
+
+    def __init__(self, state_dir, scenario: Scenario | None = None, seed: int | None = 1,
+                 params: dict[str, float] | None = None) -> None:
+        self.sim = Simulation(scenario or Scenario.default(), seed=seed)
+        self.wire = _Wire()
+        self.backend = HilBackend(self.wire)
+        self.gcs_endpoint = Endpoint.open("udpin:127.0.0.1:0", 1, 1, 0, allow_any_port=True)
+        self.vehicle = Vehicle(VehicleConfig(state_dir=state_dir), SimClock(), self.backend,
+                               Router([self.gcs_endpoint], 1, 1))
+        for name, value in (params or {}).items():
+            self.vehicle.params.set(name, value)
+        self.truth_log: list = []
+        self.observers: list = []
+
+    def step(self) -> None:
+        """One physics step: sensors to the vehicle, its answer back to the physics."""
+        events = [e for e in (self.backend.convert(m) for m in sensor_messages(self.sim)) if e is not None]
+        self.vehicle.on_events(events)
+        reply = self.wire.sent[-1]
+        self.wire.sent.clear()
+        rudder, throttle = commands_from_controls(list(reply.controls))
+        self.sim.step(rudder, throttle)
+        for observer in self.observers:
+            observer(self)
+
+    def run(self, seconds: float, until=None) -> float:
+        """Step for ``seconds`` of simulated time or until ``until(loop)`` is true; return sim time."""
+        end = self.sim.time_s + seconds
+        while self.sim.time_s < end - 1e-9:
+            self.step()
+            if until is not None and until(self):
+                break
+        return self.sim.time_s
+
+    def wait_ready(self, timeout_s: float = 30.0) -> None:
+        """Run until the pre-arm checks pass."""
+        self.run(timeout_s, until=lambda loop: not loop.vehicle.prearm_failures() and loop.vehicle.health.prearm)
+        failures = self.vehicle.prearm_failures()
+        assert not failures, failures
+
+    def arm(self) -> None:
+        refusal = self.vehicle.arm()
+        assert refusal is None, refusal
+
+    def close(self) -> None:
+        self.vehicle.close()
+
+
+REACHED = mavlink.MAVLINK_MSG_ID_MISSION_ITEM_REACHED

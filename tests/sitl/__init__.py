@@ -1,0 +1,1 @@
+"""Tests of the sitl package: physics, sensors, scenarios and the HIL process."""
