@@ -64,6 +64,14 @@ def build_parser() -> argparse.ArgumentParser:
     sitl.add_argument("--state-dir", type=Path, default=Path("state"), help="where parameters and missions persist")
     sitl.add_argument("--sysid", type=int, default=1, help="MAVLink system id (1-255)")
     sitl.add_argument("--seed", type=int, default=None, help="random seed (overrides the scenario's)")
+
+    params = sub.add_parser("params", help="show, load or save the persisted parameters (boat not running)")
+    params.add_argument("action", choices=("show", "load", "save"))
+    params.add_argument("file", nargs="?", type=Path, help="the .parm / .param / QGC file to load or save")
+    params.add_argument("--state-dir", type=Path, default=Path("state"))
+    params.add_argument("--format", choices=("parm", "qgc"), default=None,
+                        help="file format for save (default: qgc for *.params, else parm)")
+    params.add_argument("--sysid", type=int, default=1, help="vehicle id written in a QGC file")
     return parser
 
 
@@ -84,6 +92,22 @@ def sitl_options(args: argparse.Namespace) -> SitlOptions:
     )
 
 
+def run_params(args: argparse.Namespace) -> int:
+    """The ``params`` sub-command."""
+    from mavboat import param_files
+
+    if args.action == "show":
+        return param_files.show(args.state_dir)
+    if args.file is None:
+        raise UsageError(f"params {args.action}: a file is needed")
+    if args.action == "load":
+        if not args.file.is_file():
+            raise UsageError(f"params load: {args.file}: no such file")
+        return param_files.load(args.state_dir, args.file)
+    fmt = args.format or ("qgc" if args.file.suffix == ".params" else "parm")
+    return param_files.save(args.state_dir, args.file, fmt, args.sysid)
+
+
 def main(argv: list[str] | None = None) -> int:
     """Entry point of the ``mavboat`` script; returns the exit status."""
     try:
@@ -91,6 +115,8 @@ def main(argv: list[str] | None = None) -> int:
         logging.basicConfig(level=args.log_level, format="%(levelname)s %(name)s: %(message)s", stream=sys.stderr)
         if args.command == "sitl":
             return run_sitl(sitl_options(args))
+        if args.command == "params":
+            return run_params(args)
     except UsageError as exc:
         print(f"mavboat: error: {exc}", file=sys.stderr)
         return 2

@@ -19,7 +19,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from mavboat.clock import SimClock
-from mavboat.hal.sitl import HilBackend
+from mavboat.hal.sitl import HilBackend, HilLink
 from mavboat.link.endpoint import Endpoint, LinkError
 from mavboat.link.router import Router
 from mavboat.vehicle import Vehicle, VehicleConfig
@@ -110,8 +110,8 @@ def run_sitl(options: SitlOptions) -> int:
     """Start simulator and vehicle, serve until SIGINT/SIGTERM, stop both. Returns the exit status."""
     endpoints = open_endpoints(options.outputs, options.sysid)
     try:
-        hil = Endpoint.open("udpin:127.0.0.1:0", options.sysid, 1, len(endpoints), allow_any_port=True)
-    except LinkError as exc:
+        hil = HilLink(options.sysid, 1)
+    except OSError as exc:
         for ep in endpoints:
             ep.close()
         raise LaunchError(f"HIL link: {exc}") from None
@@ -134,12 +134,20 @@ def run_sitl(options: SitlOptions) -> int:
             if stopping["signal"] is not None:
                 return 0
             raise LaunchError(_child_error(child, child_stderr))
-        router = Router(endpoints, options.sysid, 1)
-        vehicle = Vehicle(VehicleConfig(sysid=options.sysid, state_dir=options.state_dir), SimClock(),
-                          HilBackend(hil), router)
+        clock, backend = SimClock(), HilBackend(hil)
+        config = VehicleConfig(sysid=options.sysid, state_dir=options.state_dir)
+        vehicle = Vehicle(config, clock, backend, Router(endpoints, options.sysid, 1))
         print(f"mavboat: boat {options.sysid} sailing in SITL; ground stations on "
               + ", ".join(options.outputs) + "; Ctrl-C stops", file=sys.stderr, flush=True)
-        vehicle.run(lambda: stopping["signal"] is not None or child.poll() is not None)
+        stop = lambda: stopping["signal"] is not None or child.poll() is not None  # noqa: E731
+        vehicle.run(stop)
+        while vehicle.reboot_requested and not stop():
+            # MAV_CMD_PREFLIGHT_REBOOT_SHUTDOWN: a fresh vehicle, its state reloaded from --state-dir,
+            # on the same links; the simulated boat stays on the water meanwhile.
+            vehicle.release()
+            logger.info("rebooting")
+            vehicle = Vehicle(config, clock, backend, Router(endpoints, options.sysid, 1))
+            vehicle.run(stop)
         if stopping["signal"] is None and child.poll() is not None:
             print(f"mavboat: simulator stopped: {_child_error(child, child_stderr)}", file=sys.stderr)
             return 1

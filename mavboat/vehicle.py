@@ -17,12 +17,16 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Callable
 
-from mavboat import estimation, mission_runner, pilot
+import numpy as np
+
+from mavboat import estimation, failsafe, fence, mission_runner, pilot
 from mavboat.clock import Clock, MonotonicClock
 from mavboat.control import speed, steering
 from mavboat.control.speed import SeedSpeedPid, SpeedController
 from mavboat.control.steering import HeadingController, SeedRudderPid
-from mavboat.estimation import StateEstimator
+from mavboat.estimation import MILLIGAUSS_TO_TESLA, StateEstimator
+from mavboat.failsafe import Failsafe, Failsafes
+from mavboat.fence import Geofence
 from mavboat.hal.base import Backend
 from mavboat.link.router import Router
 from mavboat.mavlink import mavlink
@@ -57,8 +61,8 @@ from mission.store import MissionStore, atomic_write_bytes
 logger = logging.getLogger(__name__)
 
 PARAMS = (
-    ParamSpec("SYSID_THISMAV", ParamType.INT16, 1, 1, 255, "", "This boat's MAVLink system id", reboot_required=True),
-    ParamSpec("SYSID_MYGCS", ParamType.INT16, 255, 1, 255, "", "System id of the ground station whose heartbeats count"),
+    ParamSpec("SYSID_MYGCS", ParamType.INT16, 0, 0, 255, "",
+              "System id of the ground station whose heartbeats keep the link alive; 0 = any ground station"),
     ParamSpec("INITIAL_MODE", ParamType.INT8, 0, 0, 15, "", "Mode at start (Rover numbers: 0 MANUAL, 4 HOLD)"),
     ParamSpec("ARMING_CHECK", ParamType.INT8, 1, 0, 1, "", "1: refuse to arm when a pre-arm check fails"),
     ParamSpec("NAV_TYPE", ParamType.INT8, 0, 0, 1, "",
@@ -66,11 +70,23 @@ PARAMS = (
 )
 
 _PARAM_GROUPS = (PARAMS, pilot.PARAMS, estimation.PARAMS, mission_runner.PARAMS, station.PARAMS,
-                 line_of_sight.PARAMS, seed.PARAMS, steering.PARAMS, speed.PARAMS, nav_commands.PARAMS)
+                 line_of_sight.PARAMS, seed.PARAMS, steering.PARAMS, speed.PARAMS, nav_commands.PARAMS,
+                 failsafe.PARAMS, fence.PARAMS)
 
 CONTROL_RATE_HZ = 50.0
+# A magnetometer reading outside these bounds is not the Earth's field (ArduPilot's pre-arm bounds).
+MAG_FIELD_MIN_MG = 185.0
+MAG_FIELD_MAX_MG = 875.0
 FORCE_ARM_MAGIC = 21196
 _IMU_TIMEOUT_S = 0.5
+
+
+def declared_params() -> ParamRegistry:
+    """A registry holding every parameter of the vehicle at its default."""
+    registry = ParamRegistry()
+    for module_params in _PARAM_GROUPS:
+        registry.declare_all(module_params)
+    return registry
 
 
 @dataclass(frozen=True)
@@ -104,9 +120,7 @@ class Vehicle:
         self.uid = uuid.uuid5(uuid.NAMESPACE_URL, f"mavboat:{config.sysid}").int & 0xFFFFFFFFFFFFFFFF
         self._wall_anchor = time.time() - clock.now_s()
 
-        self.params = ParamRegistry()
-        for module_params in _PARAM_GROUPS:
-            self.params.declare_all(module_params)
+        self.params = declared_params()
         ensure_dir(config.state_dir)
         self.params.store = ParamStore(config.state_dir, atomic_write_bytes)
         self.param_problems = self.params.store.load_into(self.params)
@@ -120,7 +134,7 @@ class Vehicle:
         self.estimator = StateEstimator(self.params)
 
         self.armed = False
-        self.failsafe_active = False
+        self.reboot_requested = False
         self.home: Home | None = None
         self.gps: GpsFix | None = None
         self.battery: BatteryState | None = None
@@ -150,7 +164,9 @@ class Vehicle:
             router, MissionStore(config.state_dir), MonotonicClock(), lambda: self.home,
             self._on_mission_change, self.status.warning)
         self.missions.load(self.mission_service.missions[MissionType.MISSION])
+        self.geofence = Geofence(self.mission_service.missions[MissionType.FENCE])
         self.nav_commands = NavCommands(self)
+        self.failsafes = Failsafes(self)
 
         register_reports(self.telemetry, self)
         self.telemetry.add_builder("MISSION_CURRENT", self.missions.mission_current_message)
@@ -159,9 +175,11 @@ class Vehicle:
         router.subscribe("SET_MODE", self._on_set_mode)
 
         self.scheduler = Scheduler()
+        self.scheduler.add("navigation", CONTROL_RATE_HZ, self._navigation_step, budget_s=0.0005)
         self.scheduler.add("control", CONTROL_RATE_HZ, self._control_step, budget_s=0.002)
         self.scheduler.add("health", 10.0, self._health_step, budget_s=0.001)
         self.scheduler.add("missions", 10.0, self._mission_step, budget_s=0.002)
+        self.scheduler.add("failsafe", 10.0, self.failsafes.update, budget_s=0.001)
         self.scheduler.add("params", CONTROL_RATE_HZ, self.param_service.update, budget_s=0.002)
         self.scheduler.add("telemetry", CONTROL_RATE_HZ, self.telemetry.update, budget_s=0.003)
 
@@ -173,6 +191,25 @@ class Vehicle:
     def position_ok(self) -> bool:
         """True while the position estimate can be trusted."""
         return self.nav is not None and self.nav.position_ok
+
+    @property
+    def failsafe_active(self) -> bool:
+        """True while any failsafe is in force."""
+        return bool(self.failsafes.active)
+
+    @property
+    def fence_alarm(self) -> bool:
+        """True while the boat is outside the fence (for SYS_STATUS)."""
+        return self.failsafes.fence_breach_m > float(self.params["FENCE_MARGIN"])
+
+    def fence_breach_m(self, point: GeoPoint) -> float:
+        """How far outside the geofence ``point`` is (<= 0 inside)."""
+        home = GeoPoint(self.home.lat_deg, self.home.lon_deg) if self.home else None
+        return self.geofence.breach_m(point, home, float(self.params["FENCE_RADIUS"]))
+
+    def outside_fence(self, point: GeoPoint) -> bool:
+        """True when an enabled fence excludes ``point`` (targets get no margin)."""
+        return bool(self.params["FENCE_ENABLE"]) and self.fence_breach_m(point) > 0.0
 
     @property
     def seed_baseline(self) -> bool:
@@ -195,6 +232,8 @@ class Vehicle:
             return "not in GUIDED"
         if not (-90 <= lat_deg <= 90 and -180 <= lon_deg <= 180):
             return "go to: invalid position"
+        if self.outside_fence(GeoPoint(lat_deg, lon_deg)):
+            return "go to: target outside the fence"
         self.mode.go_to(self, lat_deg, lon_deg, speed_m_s)
         return None
 
@@ -276,6 +315,16 @@ class Vehicle:
             failures.append("no GPS fix")
         if self.home is None:
             failures.append("home not set")
+        if self.last_imu is not None:
+            field_mg = float(np.linalg.norm(self.last_imu.mag_t)) / MILLIGAUSS_TO_TESLA
+            if not MAG_FIELD_MIN_MG <= field_mg <= MAG_FIELD_MAX_MG:
+                failures.append(f"compass field {field_mg:.0f} mG implausible")
+        battery = self.battery
+        critical_v = self.params["BATT_CRT_VOLT"]
+        if battery is not None and critical_v > 0 and battery.voltage_v < critical_v:
+            failures.append(f"battery {battery.voltage_v:.1f} V below critical")
+        if self.position_ok and self.outside_fence(GeoPoint(self.nav.lat_deg, self.nav.lon_deg)):
+            failures.append("outside the fence")
         return failures
 
     def arm(self, force: bool = False) -> str | None:
@@ -318,6 +367,7 @@ class Vehicle:
         register(mavlink.MAV_CMD_GET_HOME_POSITION, self._cmd_get_home)
         register(mavlink.MAV_CMD_REQUEST_AUTOPILOT_CAPABILITIES, self._cmd_capabilities)
         register(mavlink.MAV_CMD_DO_SET_HOME, self._cmd_set_home)
+        register(mavlink.MAV_CMD_PREFLIGHT_REBOOT_SHUTDOWN, self._cmd_reboot)
 
     def _cmd_arm_disarm(self, request: CommandRequest) -> CommandResult:
         want_armed = (request.param(1) or 0.0) >= 0.5
@@ -350,6 +400,15 @@ class Vehicle:
             result = CommandResult(mavlink.MAV_RESULT_DENIED, "set mode: only custom modes are supported")
         # ArduPilot answers SET_MODE with a COMMAND_ACK for command 11.
         self.commands.acknowledge(ep, mavlink.MAVLINK_MSG_ID_SET_MODE, result, msg.get_srcSystem(), msg.get_srcComponent())
+
+    def _cmd_reboot(self, request: CommandRequest) -> CommandResult:
+        action = int(request.param(1) or 0)
+        if action != 1:
+            return CommandResult(mavlink.MAV_RESULT_UNSUPPORTED)
+        if self.armed:
+            return CommandResult(mavlink.MAV_RESULT_DENIED, "Reboot: disarm first")
+        self.reboot_requested = True
+        return CommandResult(mavlink.MAV_RESULT_ACCEPTED, "Rebooting")
 
     def _cmd_get_home(self, request: CommandRequest) -> CommandResult:
         if not self.telemetry.send_now("HOME_POSITION", request.endpoint):
@@ -405,16 +464,20 @@ class Vehicle:
         self.last_imu = sample
         self.pilot.set_time(now)
         self.estimator.on_imu(sample)
-        self.nav = self.estimator.nav_state(now)
         self.scheduler.run_due(now)
 
     def _on_mission_change(self, mission_type: MissionType, mission: Mission) -> None:
         if mission_type == MissionType.MISSION:
             self.missions.load(mission)
+        elif mission_type == MissionType.FENCE:
+            self.geofence = Geofence(mission)
 
     def _mission_step(self, now_s: float) -> None:
         self.mission_service.update(now_s)
         self.nav_commands.check_rc_switch(now_s)
+
+    def _navigation_step(self, now_s: float) -> None:
+        self.nav = self.estimator.nav_state(now_s)
 
     def _control_step(self, now_s: float) -> None:
         dt = now_s - self._last_control_s if self._last_control_s is not None else 1.0 / CONTROL_RATE_HZ
@@ -470,7 +533,7 @@ class Vehicle:
             gps=self.estimator.position_ok(now_s),
             ahrs=est is not None and bool(est.healthy),
             rc=self.pilot.rc_fresh(now_s),
-            battery=self.battery is not None,
+            battery=self.battery is not None and not {Failsafe.BATTERY_LOW, Failsafe.BATTERY_CRITICAL} & self.failsafes.active,
         )
         self.health = health
         prearm = not self.prearm_failures()
@@ -481,7 +544,7 @@ class Vehicle:
         """Serve until ``should_stop()``: wait on the backend and the links, handle what arrives."""
         backend_fds = set(self.backend.fds())
         stats = self.loop_stats
-        while not should_stop():
+        while not should_stop() and not self.reboot_requested:
             fds = list(backend_fds) + self.router.fds()
             try:
                 readable, _, _ = select.select(fds, [], [], wait_s)
@@ -501,6 +564,11 @@ class Vehicle:
                 stats.load_permille = 1000.0 * stats.window_cpu_s / (wall - stats.window_start_wall_s)
                 stats.window_cpu_s = 0.0
                 stats.window_start_wall_s = wall
+
+    def release(self) -> None:
+        """Let go of the links and backend without closing them (a reboot hands them on)."""
+        self.actuators = ActuatorCommand.safe()
+        self.backend.write(self.actuators, False)
 
     def close(self) -> None:
         """Outputs safe, links closed."""

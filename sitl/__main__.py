@@ -13,7 +13,7 @@ import sys
 from types import FrameType
 from typing import NoReturn
 
-from sitl.hil import HilRunner, StopRequested, open_link
+from sitl.hil import DEFAULT_FRAME_STEPS, HilRunner, StopRequested, open_link
 from sitl.scenario import DEFAULT_SCENARIO_PATH, Scenario, ScenarioError, load_scenario, parse_scenario
 from sitl.simulation import Simulation
 
@@ -34,6 +34,8 @@ def _parser() -> argparse.ArgumentParser:
     parser.add_argument("--speedup", type=float, default=1.0, help="1 = real time, 0 = as fast as lockstep allows")
     parser.add_argument("--seed", type=int, help="random seed, overriding the scenario's")
     parser.add_argument("--sysid", type=int, default=1, help="MAVLink system id (default 1)")
+    parser.add_argument("--frame-steps", type=int, default=DEFAULT_FRAME_STEPS,
+                        help=f"physics steps per lockstep frame (default {DEFAULT_FRAME_STEPS}: 20 ms)")
     return parser
 
 
@@ -70,6 +72,8 @@ def main(argv: list[str] | None = None) -> int:
         _fail(f"--speedup must be a finite number >= 0, got {args.speedup}")
     if args.seed is not None and args.seed < 0:
         _fail(f"--seed must be >= 0, got {args.seed}")
+    if not 1 <= args.frame_steps <= 10:
+        _fail(f"--frame-steps must be within 1..10, got {args.frame_steps}")
     if not 1 <= args.sysid <= 255:
         _fail(f"--sysid must be within 1..255, got {args.sysid}")
     try:
@@ -92,7 +96,7 @@ def main(argv: list[str] | None = None) -> int:
         sim = Simulation(scenario, seed=args.seed)
         seed = scenario.seed if args.seed is None else args.seed
         logger.info("HIL on %s, seed %d, speedup %g", args.connect, seed, args.speedup)
-        HilRunner(sim, vehicle, truth, args.speedup).run()
+        HilRunner(sim, vehicle, truth, args.speedup, frame_steps=args.frame_steps).run()
     except (StopRequested, KeyboardInterrupt):
         return 0
     finally:

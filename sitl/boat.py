@@ -100,6 +100,8 @@ class Boat:
         self._yaw_rate = initial.yaw_rate_rad_s
         self._prop_speed = initial.prop_speed_rev_s
         self._thrust_n = 0.0
+        self.thrust_factor = 1.0
+        """Share of the propeller's thrust that reaches the water (below 1 when fouled)."""
         self._battery_current_a = 0.0
         self._accel_level = (0.0, 0.0)
         self._velocity_ned = self._ground_velocity()
@@ -120,7 +122,7 @@ class Boat:
         rudder_rad = self._servo.update(rudder_command, dt)
         advance = (1.0 - propulsion.wake_fraction) * u
         prop_speed = self._prop_speed
-        thrust = propeller_thrust_n(propulsion, prop_speed, advance)
+        thrust = propeller_thrust_n(propulsion, prop_speed, advance) * self.thrust_factor
         winding_a = motor_current_a(propulsion, prop_speed, propeller_torque_n_m(propulsion, prop_speed, advance))
         battery_voltage = self._battery.voltage_v
         self._battery_current_a = battery_current_a(propulsion, prop_speed, winding_a, battery_voltage)

@@ -2,10 +2,13 @@
 
 Per physics step k (time_usec = round(time_s x 1e6), strictly increasing from 0):
 HIL_GPS when a fix is due (10 Hz), HIL_RC_INPUTS_RAW (50 Hz, when the receiver is present),
-BATTERY_STATUS (10 Hz), then HIL_SENSOR last. The simulator then waits for the
-HIL_ACTUATOR_CONTROLS whose time_usec equals that HIL_SENSOR's, ignoring everything else;
-time does not advance without it, and the step's messages are sent again after each 0.5 s
-of silence, so the vehicle may start before or after the simulator. controls[2] is the
+BATTERY_STATUS (10 Hz), then HIL_SENSOR last. Steps go in lockstep frames of
+``frame_steps`` steps (2 by default: 20 ms, the vehicle's control period): the frame's
+messages travel in one datagram, and the simulator then waits for the
+HIL_ACTUATOR_CONTROLS whose time_usec equals the frame's last HIL_SENSOR, ignoring
+everything else. Time does not advance without it; the command is held for the next
+``frame_steps`` steps (zero-order hold, as a servo frame holds it); the frame is sent again
+after each 0.5 s of silence, so the vehicle may start before or after the simulator. controls[2] is the
 rudder (-1..1, + turns to starboard), controls[3] the throttle (0..1). After the step,
 HIL_STATE_QUATERNION and SIM_STATE go to the optional truth endpoint at 25 Hz.
 
@@ -35,6 +38,8 @@ RC_PERIOD_STEPS = 2
 """HIL_RC_INPUTS_RAW every 2 steps (50 Hz)."""
 BATTERY_PERIOD_STEPS = GPS_PERIOD_STEPS
 """BATTERY_STATUS every 10 steps (10 Hz)."""
+DEFAULT_FRAME_STEPS = 2
+"""Physics steps per lockstep frame (2 x 10 ms = the vehicle's 50 Hz control period)."""
 TRUTH_PERIOD_STEPS = 4
 """HIL_STATE_QUATERNION and SIM_STATE every 4 steps (25 Hz; the brief asks for 20 Hz or more)."""
 RUDDER_CONTROL_INDEX = 2
@@ -98,7 +103,11 @@ class HilRunner:
         speedup: float,
         clock: Callable[[], float] = time.monotonic,
         sleep: Callable[[float], None] = time.sleep,
+        frame_steps: int = DEFAULT_FRAME_STEPS,
     ) -> None:
+        if frame_steps < 1:
+            raise ValueError(f"frame_steps must be >= 1, got {frame_steps}")
+        self._frame_steps = frame_steps
         self._sim = sim
         self._vehicle = vehicle
         self._truth = truth
@@ -108,25 +117,35 @@ class HilRunner:
         self._pace_origin_s: float | None = None
 
     def run(self, max_steps: int | None = None) -> None:
-        """Step until max_steps (None: forever, until StopRequested)."""
+        """Step until max_steps (None: forever, until StopRequested), frame by frame."""
         sim = self._sim
         steps = 0
+        rudder, throttle = 0.0, 0.0
         while max_steps is None or steps < max_steps:
-            messages = sensor_messages(sim)
-            self._send(self._vehicle, messages)
-            rudder, throttle = self._await_controls(time_usec(sim.time_s), messages)
-            sim.step(rudder, throttle)
+            messages: list[mavlink.MAVLink_message] = []
+            for index in range(self._frame_steps):
+                if index:
+                    self._step(rudder, throttle)
+                    steps += 1
+                messages.extend(sensor_messages(sim))
+            frame = self._pack(self._vehicle, messages)
+            self._vehicle.write(frame)
+            rudder, throttle = self._await_controls(time_usec(sim.time_s), frame)
+            self._step(rudder, throttle)
             steps += 1
-            if self._truth is not None and sim.step_index % TRUTH_PERIOD_STEPS == 0:
-                self._send(self._truth, truth_messages(sim))
             self._pace()
 
-    @staticmethod
-    def _send(link: mavutil.mavfile, messages: list[mavlink.MAVLink_message]) -> None:
-        for message in messages:
-            link.write(message.pack(link.mav))
+    def _step(self, rudder: float, throttle: float) -> None:
+        self._sim.step(rudder, throttle)
+        if self._truth is not None and self._sim.step_index % TRUTH_PERIOD_STEPS == 0:
+            self._truth.write(self._pack(self._truth, truth_messages(self._sim)))
 
-    def _await_controls(self, stamp: int, messages: list[mavlink.MAVLink_message]) -> tuple[float, float]:
+    @staticmethod
+    def _pack(link: mavutil.mavfile, messages: list[mavlink.MAVLink_message]) -> bytes:
+        """The messages as one buffer (one datagram on UDP)."""
+        return b"".join(message.pack(link.mav) for message in messages)
+
+    def _await_controls(self, stamp: int, frame: bytes) -> tuple[float, float]:
         vehicle = self._vehicle
         resend_at = self._clock() + RESEND_AFTER_S
         while True:
@@ -138,7 +157,7 @@ class HilRunner:
             if message is None:
                 wait_s = resend_at - self._clock()
                 if wait_s <= 0.0:
-                    self._send(vehicle, messages)
+                    vehicle.write(frame)
                     self._pace_origin_s = None
                     resend_at = self._clock() + RESEND_AFTER_S
                 else:

@@ -19,6 +19,7 @@ Schema (all sections optional)::
     [mag]      hard_iron_mG [x, y, z], soft_iron [[3], [3], [3]], motor_mG_per_A [x, y, z],
                noise_mG, decimal_year
     [imu]      gyro_bias_dps [x, y, z], accel_bias_mg [x, y, z]
+    [propeller] fouled_from_s, fouled_thrust (0..1: share of thrust left once weed fouls it)
     [rc]       present, lost_after_s
     [[rc.events]]  at_s, channels = { 1 = 1500, 3 = 1800 }   (channel number = pulse in us)
 """
@@ -79,6 +80,10 @@ class Scenario:
     mag: MagnetometerParams = field(default_factory=MagnetometerParams)
     imu: ImuParams = field(default_factory=ImuParams)
     rc: RcParams = field(default_factory=RcParams)
+    propeller_fouled_from_s: float | None = None
+    """When weed fouls the propeller (None: never)."""
+    propeller_fouled_thrust: float = 0.05
+    """Share of the thrust left once fouled."""
 
     @classmethod
     def default(cls) -> "Scenario":
@@ -163,6 +168,10 @@ def parse_scenario(document: dict[str, Any], source: str = "<scenario>") -> Scen
     imu_table.finish()
 
     rc = _parse_rc(top.section("rc"))
+    propeller_table = top.section("propeller")
+    fouled_from_s = propeller_table.optional_number("fouled_from_s", minimum=0.0)
+    fouled_thrust = propeller_table.number("fouled_thrust", 0.05, minimum=0.0, maximum=1.0)
+    propeller_table.finish()
     top.finish()
     return Scenario(
         seed=seed,
@@ -176,6 +185,8 @@ def parse_scenario(document: dict[str, Any], source: str = "<scenario>") -> Scen
         mag=mag,
         imu=imu,
         rc=rc,
+        propeller_fouled_from_s=fouled_from_s,
+        propeller_fouled_thrust=fouled_thrust,
     )
 
 

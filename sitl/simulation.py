@@ -136,6 +136,9 @@ class Simulation:
         """
         if not (math.isfinite(rudder_command) and math.isfinite(throttle_command)):
             raise ValueError(f"commands must be finite, got rudder {rudder_command}, throttle {throttle_command}")
+        fouled_from = self.scenario.propeller_fouled_from_s
+        if fouled_from is not None and self.time_s >= fouled_from:
+            self._boat.thrust_factor = self.scenario.propeller_fouled_thrust
         self._boat.step(rudder_command, throttle_command)
         self._steps += 1
         self._sample_sensors()

@@ -15,7 +15,7 @@ from mavboat.clock import SimClock
 from mavboat.hal.sitl import HilBackend
 from mavboat.link.endpoint import Endpoint
 from mavboat.link.router import Router
-from mavboat.mavlink import mavlink
+from mavboat.mavlink import DIALECT, mavlink, mavutil
 from mavboat.vehicle import Vehicle, VehicleConfig
 from sitl.hil import commands_from_controls, sensor_messages
 from sitl.scenario import Scenario
@@ -54,8 +54,30 @@ class ClosedLoop:
                                Router([self.gcs_endpoint], 1, 1))
         for name, value in (params or {}).items():
             self.vehicle.params.set(name, value)
-        self.truth_log: list = []
         self.observers: list = []
+        self.announced: list[tuple[float, str]] = []
+        send_text = self.vehicle.status.send
+
+        def record(severity: int, text: str) -> None:
+            self.announced.append((self.sim.time_s, text))
+            send_text(severity, text)
+
+        self.vehicle.status.send = record
+        self.gcs = mavutil.mavlink_connection(
+            f"udpout:127.0.0.1:{self.gcs_endpoint.local_port}", source_system=255, source_component=190,
+            dialect=DIALECT)
+
+    def gcs_heartbeat(self) -> None:
+        """One ground-station HEARTBEAT, handled by the vehicle at the current sim time."""
+        self.gcs.mav.heartbeat_send(mavlink.MAV_TYPE_GCS, mavlink.MAV_AUTOPILOT_INVALID, 0, 0, 0)
+        import time
+
+        time.sleep(0.001)
+        self.vehicle.router.poll()
+
+    def texts(self) -> list[str]:
+        """Every STATUSTEXT the vehicle has announced so far."""
+        return [text for _, text in self.announced]
 
     def step(self) -> None:
         """One physics step: sensors to the vehicle, its answer back to the physics."""
@@ -89,6 +111,7 @@ class ClosedLoop:
 
     def close(self) -> None:
         self.vehicle.close()
+        self.gcs.close()
 
 
 REACHED = mavlink.MAVLINK_MSG_ID_MISSION_ITEM_REACHED

@@ -8,12 +8,13 @@ time_usec, and only then does simulated time move on. controls[2] is the rudder
 
 from __future__ import annotations
 
+import errno
 import logging
 import math
+import socket
 
 import numpy as np
 
-from mavboat.link.endpoint import Endpoint
 from mavboat.mavlink import mavlink
 from mavboat.state import ActuatorCommand, BatteryState, GpsFix, ImuSample, RcInput
 from mavboat.hal.base import SensorEvent
@@ -71,10 +72,76 @@ def battery_from_status(msg: mavlink.MAVLink_message, now_s: float) -> BatterySt
     return BatteryState(now_s, voltage_v, current_a, consumed, remaining)
 
 
+class HilLink:
+    """The vehicle's end of the HIL link: a UDP socket on loopback and a bare MAVLink parser.
+
+    The simulator's frames arrive as one datagram each; parsing a datagram in one
+    ``parse_buffer`` call, without pymavlink's connection bookkeeping, keeps the lockstep
+    hot path short. Replies go to whoever sent the last datagram.
+    """
+
+    def __init__(self, sysid: int, compid: int, host: str = "127.0.0.1", port: int = 0) -> None:
+        self._sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+        try:
+            self._sock.bind((host, port))
+        except OSError:
+            self._sock.close()
+            raise
+        self._sock.setblocking(False)
+        self._mav = mavlink.MAVLink(None, srcSystem=sysid, srcComponent=compid)
+        self._mav.robust_parsing = True
+        self._peer: tuple[str, int] | None = None
+        self.url = f"udpin:{host}:{self.local_port}"
+        self.bad = 0
+
+    @property
+    def fd(self) -> int:
+        return self._sock.fileno()
+
+    @property
+    def local_port(self) -> int:
+        return self._sock.getsockname()[1]
+
+    def receive(self) -> list[mavlink.MAVLink_message]:
+        """Every message of every waiting datagram; malformed bytes are counted and skipped."""
+        messages: list[mavlink.MAVLink_message] = []
+        while True:
+            try:
+                data, self._peer = self._sock.recvfrom(65535)
+            except (BlockingIOError, InterruptedError):
+                return messages
+            except OSError as exc:
+                if exc.errno == errno.ECONNREFUSED:
+                    continue
+                raise
+            try:
+                parsed = self._mav.parse_buffer(data) or []
+            except Exception as exc:  # hostile bytes must not end the loop
+                self.bad += 1
+                logger.debug("undecodable HIL datagram: %s", exc)
+                continue
+            for msg in parsed:
+                if msg.get_type() == "BAD_DATA":
+                    self.bad += 1
+                else:
+                    messages.append(msg)
+
+    def send(self, msg: mavlink.MAVLink_message) -> None:
+        """Send ``msg`` to the simulator (nothing until it has spoken)."""
+        if self._peer is not None:
+            try:
+                self._sock.sendto(msg.pack(self._mav), self._peer)
+            except OSError as exc:
+                logger.debug("HIL send failed: %s", exc)
+
+    def close(self) -> None:
+        self._sock.close()
+
+
 class HilBackend:
     """Listens on a HIL port for the simulator and answers it in lockstep."""
 
-    def __init__(self, endpoint: Endpoint) -> None:
+    def __init__(self, endpoint: HilLink) -> None:
         self._endpoint = endpoint
         self._pending_sensor_usec: int | None = None
         self._answered_usec = -1

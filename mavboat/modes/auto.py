@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import math
 from typing import TYPE_CHECKING
 
 from mission.errors import MissionError
@@ -29,6 +28,9 @@ class AutoMode(Mode):
         refusal = super().enter(vehicle, now_s)
         if refusal:
             return refusal
+        for item in vehicle.missions.sequencer.mission.items[1:]:
+            if item.is_global and (item.x or item.y) and vehicle.outside_fence(item.position):
+                return f"AUTO: item {item.seq} outside the fence"
         try:
             vehicle.missions.start(now_s)
         except MissionError as error:

@@ -72,6 +72,10 @@ def sensor_bits(vehicle: "Vehicle") -> tuple[int, int, int]:
     ):
         if ok:
             healthy |= bit
+    if vehicle.params["FENCE_ENABLE"]:
+        present |= S.MAV_SYS_STATUS_GEOFENCE
+        if not vehicle.fence_alarm:
+            healthy |= S.MAV_SYS_STATUS_GEOFENCE
     enabled = present
     return present, enabled, healthy
 

@@ -63,6 +63,7 @@ class Telemetry:
         self._builders: dict[str, Builder] = {}
         self._ids: dict[int, str] = {}
         self._next_due: dict[tuple[int, str], float] = {}
+        self._earliest_due_s = 0.0
         self._now_s = 0.0
         router.subscribe("REQUEST_DATA_STREAM", self._on_request_data_stream)
         commands.register(mavlink.MAV_CMD_SET_MESSAGE_INTERVAL, self._set_message_interval)
@@ -87,10 +88,14 @@ class Telemetry:
         else:
             ep.stream_intervals_s[name] = interval_s
         self._next_due.pop((ep.index, name), None)
+        self._earliest_due_s = 0.0
 
     def update(self, now_s: float) -> None:
         """Send everything due at ``now_s``; each message is built at most once per call."""
         self._now_s = now_s
+        if now_s + 1e-9 < self._earliest_due_s:
+            return
+        earliest = math.inf
         built: dict[str, mavlink.MAVLink_message | None] = {}
         for ep in self._router.endpoints:
             for name in self._builders:
@@ -100,13 +105,17 @@ class Telemetry:
                 key = (ep.index, name)
                 due = self._next_due.get(key, 0.0)
                 if now_s + 1e-9 < due:
+                    earliest = min(earliest, due)
                     continue
-                self._next_due[key] = max(due + interval, now_s + 0.5 * interval) if due else now_s + interval
+                due = max(due + interval, now_s + 0.5 * interval) if due else now_s + interval
+                self._next_due[key] = due
+                earliest = min(earliest, due)
                 if name not in built:
                     built[name] = self._builders[name]()
                 msg = built[name]
                 if msg is not None:
                     self._router.send(ep, msg)
+        self._earliest_due_s = earliest
 
     def send_now(self, name: str, ep: Endpoint | None = None) -> bool:
         """Build ``name`` and send it at once (to ``ep`` or to every link); False if it has nothing to say."""

@@ -32,6 +32,9 @@ def _listen(port: int) -> mavutil.mavfile:
 
 @contextmanager
 def _sitl(*args: str) -> Iterator[subprocess.Popen[bytes]]:
+    """The simulator; these tests answer every step unless they ask for frames themselves."""
+    if "--frame-steps" not in args:
+        args = (*args, "--frame-steps", "1")
     env = dict(os.environ, PYTHONPATH=os.pathsep.join(filter(None, [str(REPO_ROOT), os.environ.get("PYTHONPATH")])))
     process = subprocess.Popen(
         [sys.executable, "-m", "sitl", *args], cwd=REPO_ROOT, env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE
@@ -120,6 +123,25 @@ def test_time_waits_for_the_matching_actuator_controls() -> None:
         _reply(vehicle, 0)
         assert _sensor(vehicle).time_usec == 10000
     vehicle.close()
+
+
+def test_default_frames_hold_two_steps_in_one_datagram_and_wait_for_the_last() -> None:
+    port = _free_udp_port()
+    sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+    sock.bind(("127.0.0.1", port))
+    sock.settimeout(5)
+    parser = mavutil.mavlink.MAVLink(None)
+    with _sitl("--connect", f"udpout:127.0.0.1:{port}", "--speedup", "0", "--frame-steps", "2"):
+        frames = []
+        for _ in range(3):
+            datagram, address = sock.recvfrom(65536)
+            messages = parser.parse_buffer(datagram) or []
+            stamps = [m.time_usec for m in messages if m.get_type() == "HIL_SENSOR"]
+            frames.append(stamps)
+            reply = mavutil.mavlink.MAVLink_hil_actuator_controls_message(stamps[-1], [0.0] * 16, 0, 0)
+            sock.sendto(reply.pack(mavutil.mavlink.MAVLink(None, 1, 1)), address)
+    sock.close()
+    assert frames == [[0, 10000], [20000, 30000], [40000, 50000]]
 
 
 def test_vehicle_may_start_after_the_simulator() -> None:
