@@ -52,7 +52,7 @@ from mavboat.services.param_service import ParamService
 from mavboat.services.reports import register_reports
 from mavboat.services.statustext import StatusText
 from mavboat.services.telemetry import Telemetry
-from mavboat.state import ActuatorCommand, BatteryState, GpsFix, Home, ImuSample, NavState, RcInput, SensorHealth
+from mavboat.state import ActuatorCommand, BatteryState, GpsFix, Home, ImuSample, NavState, RcInput, SensorHealth, Setpoint
 from mission.geodesy import GeoPoint
 from mission.items import Mission, MissionType
 from mission.legs import Leg
@@ -141,6 +141,7 @@ class Vehicle:
         self.nav: NavState | None = None
         self.health = SensorHealth()
         self.actuators = ActuatorCommand.safe()
+        self.setpoint = Setpoint()
         self.last_imu: ImuSample | None = None
         self.loop_stats = LoopStats()
 
@@ -150,6 +151,10 @@ class Vehicle:
         self.seed_rudder = SeedRudderPid(self.params)
         self.seed_speed = SeedSpeedPid(self.params)
         self.guidance: Guidance | None = None
+        self.steering_terms = None
+        self.speed_terms = None
+        # Called with (vehicle, now_s) after every control step: the state log hooks in here.
+        self.recorders: list[Callable[["Vehicle", float], None]] = []
         self.servo_pwm_us: dict[int, int] = {}
         self._last_control_s: float | None = None
 
@@ -487,27 +492,33 @@ class Vehicle:
         rudder = setpoint.rudder if setpoint.rudder is not None else 0.0
         throttle = setpoint.throttle if setpoint.throttle is not None else 0.0
         nav = self.nav
+        self.setpoint = setpoint
+        self.steering_terms = self.speed_terms = None
         if setpoint.heading_rad is not None and nav is not None:
             if self.seed_baseline:
-                rudder = self.seed_rudder.update(setpoint.heading_rad, nav.yaw_rad, now_s).rudder
+                steering = self.seed_rudder.update(setpoint.heading_rad, nav.yaw_rad, now_s)
             else:
-                rudder = self.heading_controller.update(
-                    setpoint.heading_rad, nav.yaw_rad, nav.rates_rad_s[2], nav.ground_speed_m_s, dt).rudder
+                steering = self.heading_controller.update(
+                    setpoint.heading_rad, nav.yaw_rad, nav.rates_rad_s[2], nav.ground_speed_m_s, dt)
+            rudder, self.steering_terms = steering.rudder, steering.terms
         if setpoint.speed_m_s is not None and nav is not None:
             if self.seed_baseline:
-                throttle = self.seed_speed.update(setpoint.speed_m_s, nav.ground_speed_m_s, now_s).throttle
+                speed = self.seed_speed.update(setpoint.speed_m_s, nav.ground_speed_m_s, now_s)
             else:
-                throttle = self.speed_controller.update(setpoint.speed_m_s, nav.ground_speed_m_s, dt).throttle
+                speed = self.speed_controller.update(setpoint.speed_m_s, nav.ground_speed_m_s, dt)
+            throttle, self.speed_terms = speed.throttle, speed.terms
         else:
             for controller in (self.heading_controller, self.speed_controller, self.seed_rudder, self.seed_speed):
                 controller.reset()
         if not self.armed:
             self.actuators = ActuatorCommand.safe()
-            return
-        self.actuators = ActuatorCommand(
-            rudder=max(-1.0, min(1.0, rudder)), throttle=max(0.0, min(1.0, throttle)),
-            servo_pwm_us=tuple(self.servo_pwm_us.get(ch, 0) for ch in range(1, 17)),
-        )
+        else:
+            self.actuators = ActuatorCommand(
+                rudder=max(-1.0, min(1.0, rudder)), throttle=max(0.0, min(1.0, throttle)),
+                servo_pwm_us=tuple(self.servo_pwm_us.get(ch, 0) for ch in range(1, 17)),
+            )
+        for record in self.recorders:
+            record(self, now_s)
 
     def _nav_controller_output(self):
         guidance = self.guidance
