@@ -1,4 +1,4 @@
-"""``python -m mavboat.bench``: speed figures of the whole system, printed, never asserted.
+"""``python benchmarks/realtime.py``: speed figures of the whole system, printed, never asserted.
 
 Three figures in one run, on this machine as it is:
 1. the physics step alone, in process (the baseline: the fastest the simulation can go);

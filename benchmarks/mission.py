@@ -1,0 +1,120 @@
+"""``python benchmarks/mission.py``: the seed's Lake Vicchio mission, default navigator vs the seed's.
+
+Both run in the same scenario with the same seed, in the in-process closed loop (the real
+simulator and vehicle, no UDP). From the simulator's truth: time per A-B-C-D cycle, how far
+each waypoint was missed (closest true approach while it was the target), cross-track error
+along the legs; the ratios seed / default are printed beside them.
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import statistics
+import sys
+import tempfile
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))
+
+from mission.files import load_mission_file  # noqa: E402
+from mission.geodesy import GeoPoint, LocalFrame, distance_m  # noqa: E402
+from mavboat.modes import ModeNumber  # noqa: E402
+from sitl.scenario import Scenario, load_scenario  # noqa: E402
+from tests.closed_loop import ClosedLoop  # noqa: E402
+
+EXAMPLE = ROOT / "mission" / "examples" / "lake_vicchio.waypoints"
+NAMES = {1: "A", 2: "B", 3: "C", 4: "D"}
+
+
+def sail(nav_type: int, scenario: Scenario, limit_s: float) -> dict:
+    """Sail the mission once; return what truth says about it."""
+    with tempfile.TemporaryDirectory() as state_dir:
+        loop = ClosedLoop(Path(state_dir), scenario=scenario, params={"NAV_TYPE": nav_type})
+        mission = load_mission_file(EXAMPLE).mission
+        loop.vehicle.mission_service.replace(mission)
+        loop.wait_ready()
+        loop.arm()
+        loop.vehicle.set_mode(ModeNumber.AUTO, "benchmark")
+        reached: list[tuple[float, int]] = []
+        closest: dict[tuple[int, int], float] = {}
+        cross_track: list[float] = []
+        state = {"cycle": 0, "last_seq": None}
+        broadcast = loop.vehicle.router.broadcast
+
+        def on_broadcast(msg):
+            if msg.get_type() == "MISSION_ITEM_REACHED":
+                reached.append((loop.sim.time_s, msg.seq))
+            broadcast(msg)
+
+        loop.vehicle.router.broadcast = on_broadcast
+
+        def track(l: ClosedLoop) -> None:
+            out = l.vehicle.missions.last
+            if out is None or out.leg is None or out.current_seq not in NAMES:
+                return
+            if out.current_seq == 1 and state["last_seq"] == 4:
+                state["cycle"] += 1
+            state["last_seq"] = out.current_seq
+            truth = l.sim.truth()
+            here = GeoPoint(truth.lat_deg, truth.lon_deg)
+            key = (state["cycle"], out.current_seq)
+            closest[key] = min(closest.get(key, math.inf), distance_m(here, out.leg.target))
+            leg = out.leg
+            frame = LocalFrame(leg.origin.lat_deg, leg.origin.lon_deg)
+            tn, te = frame.to_ne(leg.target.lat_deg, leg.target.lon_deg)
+            bn, be = frame.to_ne(here.lat_deg, here.lon_deg)
+            length = math.hypot(tn, te)
+            if length > 1.0 and 0.0 < (bn * tn + be * te) / length < length - 3.0:
+                cross_track.append((-bn * te + be * tn) / length)
+
+        loop.observers.append(track)
+        start = loop.sim.time_s
+        loop.run(limit_s, until=lambda l: l.vehicle.mode.number != ModeNumber.AUTO)
+        finished = loop.vehicle.mode.number != ModeNumber.AUTO
+        duration = loop.sim.time_s - start
+        loop.close()
+    a_times = [t for t, seq in reached if seq == 1]
+    cycles = [b - a for a, b in zip(a_times, a_times[1:])]
+    misses = {NAMES[seq]: [d for (c, s), d in sorted(closest.items()) if s == seq] for seq in NAMES}
+    return {"finished": finished, "duration_s": duration, "cycles_s": cycles, "misses_m": misses,
+            "cross_track_rms_m": math.sqrt(statistics.fmean(x * x for x in cross_track)) if cross_track else math.nan,
+            "cross_track_max_m": max((abs(x) for x in cross_track), default=math.nan),
+            "reached": len(reached)}
+
+
+def report(label: str, result: dict) -> None:
+    cycles = result["cycles_s"]
+    status = "complete" if result["finished"] else "NOT complete"
+    print(f"  {label:<8} mission {status} in {result['duration_s']:.0f} s; {result['reached']} items reached")
+    if cycles:
+        print(f"           time per cycle: mean {statistics.fmean(cycles):.1f} s "
+              f"(min {min(cycles):.1f}, max {max(cycles):.1f}, over {len(cycles)} cycles)")
+    for name, misses in result["misses_m"].items():
+        if misses:
+            print(f"           {name} missed by: " + " ".join(f"{m:.2f}" for m in misses) + " m")
+    print(f"           cross-track on the legs: RMS {result['cross_track_rms_m']:.2f} m, "
+          f"max {result['cross_track_max_m']:.2f} m")
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--scenario", type=Path, default=None, help="scenario TOML (default: calm water)")
+    parser.add_argument("--limit", type=float, default=1500.0, help="simulated seconds allowed per run")
+    args = parser.parse_args(argv)
+    scenario = load_scenario(args.scenario) if args.scenario else Scenario.default()
+    print(f"Lake Vicchio mission, 5 cycles, hold 5 s, radius 2 m; scenario {args.scenario or 'calm (default)'}")
+    default = sail(0, scenario, args.limit)
+    seed = sail(1, scenario, args.limit)
+    report("default", default)
+    report("seed", seed)
+    if default["cycles_s"] and seed["cycles_s"]:
+        ratio = statistics.fmean(seed["cycles_s"]) / statistics.fmean(default["cycles_s"])
+        print(f"  seed / default: time per cycle x{ratio:.2f}, cross-track RMS "
+              f"x{seed['cross_track_rms_m'] / default['cross_track_rms_m']:.2f}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
