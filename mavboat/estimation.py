@@ -25,7 +25,6 @@ PARAMS = (
     ParamSpec("COMPASS_OFS_Z", ParamType.REAL32, 0.0, -1000.0, 1000.0, "mGauss", "Compass hard-iron offset, Z (added to the raw field)"),
     ParamSpec("COMPASS_AUTODEC", ParamType.INT8, 1, 0, 1, "", "1: declination from the World Magnetic Model; 0: use COMPASS_DEC"),
     ParamSpec("COMPASS_DEC", ParamType.REAL32, 0.0, -3.142, 3.142, "rad", "Magnetic declination used when COMPASS_AUTODEC is 0"),
-    ParamSpec("AHRS_TYPE", ParamType.INT8, 0, 0, 0, "", "Attitude estimator: 0 = the seed's three angle/bias Kalman filters"),
     ParamSpec("GPS_TIMEOUT", ParamType.REAL32, 1.0, 0.2, 10.0, "s", "GPS silence after which the position is no longer trusted"),
 )
 
