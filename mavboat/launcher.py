@@ -103,7 +103,9 @@ def _child_error(child: subprocess.Popen, stderr_file) -> str:
     stderr_file.seek(0)
     err = stderr_file.read().decode("utf-8", "replace")
     lines = [line for line in err.strip().splitlines() if line.strip()]
-    return lines[-1] if lines else f"simulator exited with status {child.returncode}"
+    if not lines:
+        return f"simulator exited with status {child.returncode}"
+    return lines[-1].removeprefix("sitl: error: ")
 
 
 def run_sitl(options: SitlOptions) -> int:

@@ -25,6 +25,7 @@ class Task:
     next_due_s: float = 0.0
     runs: int = 0
     overruns: int = 0
+    failures: int = 0
     worst_s: float = 0.0
 
     @property
@@ -55,15 +56,18 @@ class Scheduler:
             # Next deadline on the task's own grid, skipping missed slots.
             missed = int((now_s - task.next_due_s) / task.period_s) if task.next_due_s else 0
             task.next_due_s = (task.next_due_s or now_s) + (missed + 1) * task.period_s
-            if self.measure:
-                started = time.perf_counter()
+            started = time.perf_counter() if self.measure else 0.0
+            try:
                 task.fn(now_s)
+            except Exception:
+                # One task's fault must not stop the boat's loop: log it, count it, go on.
+                task.failures += 1
+                if task.failures == 1 or task.failures % 1000 == 0:
+                    logger.exception("task %s failed (%d times)", task.name, task.failures)
+            task.runs += 1
+            if self.measure:
                 spent = time.perf_counter() - started
-                task.runs += 1
                 if spent > task.worst_s:
                     task.worst_s = spent
                 if spent > task.budget_s:
                     task.overruns += 1
-            else:
-                task.fn(now_s)
-                task.runs += 1

@@ -77,6 +77,9 @@ CONTROL_RATE_HZ = 50.0
 # A magnetometer reading outside these bounds is not the Earth's field (ArduPilot's pre-arm bounds).
 MAG_FIELD_MIN_MG = 185.0
 MAG_FIELD_MAX_MG = 875.0
+# Home altitudes a lake can have (as --home accepts).
+HOME_ALT_MIN_M = -500.0
+HOME_ALT_MAX_M = 9000.0
 FORCE_ARM_MAGIC = 21196
 _IMU_TIMEOUT_S = 0.5
 
@@ -434,6 +437,8 @@ class Vehicle:
         if lat is None or lon is None or not (-90 <= lat <= 90 and -180 <= lon <= 180) or (lat == 0 and lon == 0):
             return CommandResult(mavlink.MAV_RESULT_DENIED, "set home: invalid position")
         alt = request.param(7)
+        if alt is not None and not HOME_ALT_MIN_M <= alt <= HOME_ALT_MAX_M:
+            return CommandResult(mavlink.MAV_RESULT_DENIED, f"set home: altitude {alt:g} m out of range")
         self.set_home(Home(lat, lon, alt if alt is not None else 0.0), "ground station")
         return ACCEPTED
 

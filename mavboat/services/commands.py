@@ -110,8 +110,11 @@ class CommandService:
 
     def _dispatch(self, ep: Endpoint, msg: mavlink.MAVLink_message, request: CommandRequest) -> None:
         handler = self._handlers.get(request.command)
+        infinite = [i for i, value in enumerate(request.params, start=1) if value is not None and math.isinf(value)]
         if handler is None:
             outcome = UNSUPPORTED
+        elif infinite:
+            outcome = CommandResult(mavlink.MAV_RESULT_DENIED, f"command {request.command}: param{infinite[0]} is infinite")
         else:
             try:
                 outcome = handler(request)

@@ -137,6 +137,8 @@ class Telemetry:
         name = self._ids.get(int(msg_id))
         if name is None:
             return CommandResult(mavlink.MAV_RESULT_UNSUPPORTED)
+        if name in _ALWAYS_ON and interval_us < 0:
+            return CommandResult(mavlink.MAV_RESULT_DENIED, f"{name} cannot be switched off")
         if interval_us < 0:
             self.set_interval(request.endpoint, name, 0.0)
         elif interval_us == 0:

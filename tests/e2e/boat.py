@@ -1,4 +1,8 @@
-"""End-to-end helpers: ``mavboat sitl`` as a user starts it, the truth stream, real clients."""
+"""End-to-end helpers: ``mavboat sitl`` as a user starts it, the truth stream, real clients.
+
+Everything binds or sends to 127.0.0.1 only. Every class here owns processes or sockets and
+has a ``close``/``stop`` that the fixtures call in ``finally``.
+"""
 
 from __future__ import annotations
 
@@ -12,12 +16,18 @@ import subprocess
 import sys
 import threading
 import time
+from dataclasses import dataclass
 from pathlib import Path
+from typing import Callable
 
-from mavboat.mavlink import DIALECT, mavutil
+from mavboat.mavlink import DIALECT, mavlink, mavutil
 
 ROOT = Path(__file__).resolve().parents[2]
 VENV_BIN = Path(sys.executable).parent
+EARTH_RADIUS_M = 6_371_000.0
+"""Mean Earth radius; plenty for offsets of tens of metres."""
+STOP_TIMEOUT_S = 15.0
+"""Wall time a stopped ``mavboat sitl`` gets to exit before it is killed."""
 
 
 def free_udp_port() -> int:
@@ -27,49 +37,201 @@ def free_udp_port() -> int:
         return sock.getsockname()[1]
 
 
-class Boat:
-    """``python -m mavboat sitl`` with two ground-station ports and a truth port on loopback."""
+def wrap_pi(angle_rad: float) -> float:
+    """``angle_rad`` wrapped to (-pi, pi]."""
+    wrapped = math.remainder(angle_rad, 2.0 * math.pi)
+    return math.pi if wrapped == -math.pi else wrapped
 
-    def __init__(self, state_dir: Path, speedup: float = 2.0, extra: tuple[str, ...] = ()) -> None:
+
+def yaw_from_quaternion(w: float, x: float, y: float, z: float) -> float:
+    """Heading (ZYX yaw) of a NED-to-FRD attitude quaternion, radians, 0 north, clockwise +."""
+    return math.atan2(2.0 * (w * z + x * y), 1.0 - 2.0 * (y * y + z * z))
+
+
+def north_east_m(lat0_deg: float, lon0_deg: float, lat_deg: float, lon_deg: float) -> tuple[float, float]:
+    """Offset of (lat, lon) from (lat0, lon0) in metres north and east (flat Earth, tens of metres)."""
+    north_m = math.radians(lat_deg - lat0_deg) * EARTH_RADIUS_M
+    east_m = math.radians(lon_deg - lon0_deg) * EARTH_RADIUS_M * math.cos(math.radians(lat0_deg))
+    return north_m, east_m
+
+
+@dataclass(frozen=True)
+class TruthSample:
+    """The boat as it really is at one instant, from the simulator's HIL_STATE_QUATERNION (SI, NED)."""
+
+    time_s: float
+    """Simulation time (the message's time_usec)."""
+    lat_deg: float
+    lon_deg: float
+    yaw_rad: float
+    """Heading of the hull, 0 north, clockwise positive, (-pi, pi]."""
+    vel_north_m_s: float
+    vel_east_m_s: float
+
+    @property
+    def speed_m_s(self) -> float:
+        """Speed over ground."""
+        return math.hypot(self.vel_north_m_s, self.vel_east_m_s)
+
+    @classmethod
+    def from_message(cls, msg: mavlink.MAVLink_hil_state_quaternion_message) -> "TruthSample":
+        """Decode HIL_STATE_QUATERNION (degE7, cm/s)."""
+        return cls(
+            time_s=msg.time_usec * 1e-6, lat_deg=msg.lat * 1e-7, lon_deg=msg.lon * 1e-7,
+            yaw_rad=yaw_from_quaternion(*msg.attitude_quaternion),
+            vel_north_m_s=msg.vx * 0.01, vel_east_m_s=msg.vy * 0.01,
+        )
+
+
+def unwrapped_yaw_change_rad(samples: list[TruthSample]) -> float:
+    """Total heading change over ``samples``, clockwise positive, without wrapping at +-pi."""
+    return sum(wrap_pi(b.yaw_rad - a.yaw_rad) for a, b in zip(samples, samples[1:]))
+
+
+def off_heading_chords_rad(samples: list[TruthSample], spacing_s: float, tolerance_rad: float) -> list[float]:
+    """Angles between each chord of the track (``spacing_s`` apart) and the mean heading along it.
+
+    Returns the angles (radians) that exceed ``tolerance_rad``; empty when the boat goes where it points.
+    """
+    chords = []
+    start = samples[0]
+    for sample in samples[1:]:
+        if sample.time_s - start.time_s < spacing_s:
+            continue
+        north, east = north_east_m(start.lat_deg, start.lon_deg, sample.lat_deg, sample.lon_deg)
+        mean_heading = start.yaw_rad + 0.5 * wrap_pi(sample.yaw_rad - start.yaw_rad)
+        chords.append(abs(wrap_pi(math.atan2(east, north) - mean_heading)))
+        start = sample
+    assert len(chords) >= 3, "too few chords to judge the track"
+    return [angle for angle in chords if angle > tolerance_rad]
+
+
+class TruthStream:
+    """Listens on the truth port on a thread and keeps every sample, so none is stale or lost.
+
+    A socket left unread fills up and then drops the newest datagrams, so the truth is read
+    all the time, not only when a test looks at it.
+    """
+
+    def __init__(self, port: int) -> None:
+        self.port = port
+        self._conn = mavutil.mavlink_connection(f"udpin:127.0.0.1:{port}", dialect=DIALECT)
+        self._samples: list[TruthSample] = []
+        self._lock = threading.Lock()
+        self._arrived = threading.Condition(self._lock)
+        self._stopping = threading.Event()
+        self._thread = threading.Thread(target=self._read, name=f"truth:{port}", daemon=True)
+        self._thread.start()
+
+    def _read(self) -> None:
+        while not self._stopping.is_set():
+            msg = self._conn.recv_match(type="HIL_STATE_QUATERNION", blocking=True, timeout=0.2)
+            if msg is None:
+                continue
+            sample = TruthSample.from_message(msg)
+            with self._arrived:
+                self._samples.append(sample)
+                self._arrived.notify_all()
+
+    def wait_for(self, predicate: Callable[[TruthSample], bool], timeout_s: float, what: str) -> TruthSample:
+        """The first sample from now on for which ``predicate`` holds; AssertionError after ``timeout_s`` wall."""
+        deadline = time.monotonic() + timeout_s
+        with self._arrived:
+            seen = len(self._samples)
+            while True:
+                for sample in self._samples[seen:]:
+                    if predicate(sample):
+                        return sample
+                seen = len(self._samples)
+                remaining = deadline - time.monotonic()
+                if remaining <= 0:
+                    last = self._samples[-1] if self._samples else None
+                    raise AssertionError(f"truth never showed {what} within {timeout_s:.0f} s; last: {last}")
+                self._arrived.wait(remaining)
+
+    def latest(self, timeout_s: float = 5.0) -> TruthSample:
+        """The newest sample (waits for the first one)."""
+        with self._lock:
+            if self._samples:
+                return self._samples[-1]
+        return self.wait_for(lambda _: True, timeout_s, "any sample")
+
+    def wait_sim_s(self, duration_s: float, timeout_s: float) -> TruthSample:
+        """Wait until simulation time has moved on by ``duration_s``; return that sample."""
+        end_s = self.latest().time_s + duration_s
+        return self.wait_for(lambda s: s.time_s >= end_s, timeout_s, f"simulation time {end_s:.1f} s")
+
+    def between(self, start_s: float, end_s: float) -> list[TruthSample]:
+        """Every sample with start_s <= time_s <= end_s (simulation time)."""
+        with self._lock:
+            return [s for s in self._samples if start_s <= s.time_s <= end_s]
+
+    def close(self) -> None:
+        """Stop the reader and release the port."""
+        self._stopping.set()
+        self._thread.join(2.0)
+        self._conn.close()
+
+
+class Boat:
+    """``python -m mavboat sitl`` with ground-station ports and a truth port on loopback.
+
+    By default the boat sends (udpout) to two ports, ``gcs_port`` and ``sdk_port``, where the
+    clients listen; ``outputs`` replaces them (for example a udpin port the test sends to).
+    Parameters and missions persist in ``workdir/state``; stderr goes to ``workdir/mavboat.stderr``;
+    ``extra`` options are appended to the command line.
+    """
+
+    def __init__(self, workdir: Path, speedup: float = 2.0, extra: tuple[str, ...] = (),
+                 outputs: tuple[str, ...] | None = None) -> None:
+        self.speedup = speedup
         self.gcs_port = free_udp_port()
         self.sdk_port = free_udp_port()
-        self.truth_port = free_udp_port()
-        self.truth = mavutil.mavlink_connection(f"udpin:127.0.0.1:{self.truth_port}", dialect=DIALECT)
-        self.stderr_path = state_dir / "mavboat.stderr"
+        if outputs is None:
+            outputs = (f"udpout:127.0.0.1:{self.gcs_port}", f"udpout:127.0.0.1:{self.sdk_port}")
+        self.truth = TruthStream(free_udp_port())
+        self.stderr_path = workdir / "mavboat.stderr"
         self._stderr = open(self.stderr_path, "wb")
+        out_args = [arg for url in outputs for arg in ("--out", url)]
         self.proc = subprocess.Popen(
-            [sys.executable, "-m", "mavboat", "sitl", "--speedup", str(speedup),
-             "--out", f"udpout:127.0.0.1:{self.gcs_port}", "--out", f"udpout:127.0.0.1:{self.sdk_port}",
-             "--truth", f"udpout:127.0.0.1:{self.truth_port}", "--state-dir", str(state_dir), *extra],
+            [sys.executable, "-m", "mavboat", "sitl", "--speedup", str(speedup), *out_args,
+             "--truth", f"udpout:127.0.0.1:{self.truth.port}", "--state-dir", str(workdir / "state"), *extra],
             stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL, stderr=self._stderr, cwd=ROOT,
+            start_new_session=True,  # its own process group, so a test can "press Ctrl-C" on it alone
         )
-        self.latest_truth = None
+        self.leftover: list[int] = []
 
-    def truth_now(self, timeout_s: float = 5.0):
-        """The newest HIL_STATE_QUATERNION from the simulator (drains what is waiting)."""
-        while (msg := self.truth.recv_match(type="HIL_STATE_QUATERNION", blocking=False)) is not None:
-            self.latest_truth = msg
-        if self.latest_truth is None:
-            msg = self.truth.recv_match(type="HIL_STATE_QUATERNION", blocking=True, timeout=timeout_s)
-            if msg is None:
-                raise AssertionError("no ground truth from the simulator")
-            self.latest_truth = msg
-        return self.latest_truth
+    def wall_s(self, sim_s: float) -> float:
+        """A generous wall-clock allowance for ``sim_s`` of simulation time at this speed-up."""
+        return sim_s / self.speedup * 2.0 + 5.0
+
+    def truth_now(self, timeout_s: float = 5.0) -> TruthSample:
+        """The newest ground truth."""
+        return self.truth.latest(timeout_s)
+
+    def stderr_text(self) -> str:
+        """What ``mavboat sitl`` has written to stderr so far (it writes the file itself)."""
+        return self.stderr_path.read_text(errors="replace")
 
     def children(self) -> list[int]:
-        try:
-            with open(f"/proc/{self.proc.pid}/task/{self.proc.pid}/children") as handle:
-                return [int(p) for p in handle.read().split()]
-        except OSError:
-            return []
+        """Process ids of the children of ``mavboat sitl`` (the simulator)."""
+        return children_of(self.proc.pid)
 
-    def stop(self) -> int:
-        """SIGTERM, as a service manager would; return the exit status."""
+    def stop(self, sig: signal.Signals = signal.SIGTERM, whole_group: bool = False) -> int:
+        """Send ``sig`` (SIGTERM, as a service manager would); return the exit status.
+
+        ``whole_group`` sends it to the process group, as a terminal does on Ctrl-C.
+        Afterwards ``leftover`` lists the children still alive 5 s after the parent exited
+        (they are then killed, so that no test leaves a simulator behind).
+        """
         children = self.children()
         if self.proc.poll() is None:
-            self.proc.send_signal(signal.SIGTERM)
+            if whole_group:
+                os.killpg(self.proc.pid, sig)
+            else:
+                self.proc.send_signal(sig)
         try:
-            status = self.proc.wait(15)
+            status = self.proc.wait(STOP_TIMEOUT_S)
         except subprocess.TimeoutExpired:
             self.proc.kill()
             status = self.proc.wait()
@@ -77,13 +239,25 @@ class Boat:
         self.truth.close()
         for pid in children:
             deadline = time.monotonic() + 5
-            while _alive(pid) and time.monotonic() < deadline:
+            while is_alive(pid) and time.monotonic() < deadline:
                 time.sleep(0.05)
-        self.leftover = [pid for pid in children if _alive(pid)]
+        self.leftover = [pid for pid in children if is_alive(pid)]
+        for pid in self.leftover:
+            kill_quietly(pid)
         return status
 
 
-def _alive(pid: int) -> bool:
+def children_of(pid: int) -> list[int]:
+    """Process ids of the direct children of ``pid`` (Linux /proc)."""
+    try:
+        with open(f"/proc/{pid}/task/{pid}/children") as handle:
+            return [int(p) for p in handle.read().split()]
+    except OSError:
+        return []
+
+
+def is_alive(pid: int) -> bool:
+    """True while ``pid`` exists and is not a zombie."""
     try:
         with open(f"/proc/{pid}/stat") as handle:
             return handle.read().rsplit(")", 1)[1].split()[0] != "Z"
@@ -91,10 +265,60 @@ def _alive(pid: int) -> bool:
         return False
 
 
-def north_east_m(lat0: float, lon0: float, lat: float, lon: float) -> tuple[float, float]:
-    """Small offsets in metres on a sphere (good to a fraction of a percent over tens of metres)."""
-    radius = 6_371_000.0
-    return (math.radians(lat - lat0) * radius, math.radians(lon - lon0) * radius * math.cos(math.radians(lat0)))
+def kill_quietly(pid: int) -> None:
+    """SIGKILL one process this test started (a child left behind), ignoring one already gone."""
+    try:
+        os.kill(pid, signal.SIGKILL)
+    except ProcessLookupError:
+        pass
+
+
+class GcsClient:
+    """A bare pymavlink ground station (255/190 unless told) that sends to a vehicle's udpin port."""
+
+    def __init__(self, port: int, sysid: int = 255, compid: int = 190) -> None:
+        self.sysid = sysid
+        self.compid = compid
+        self.conn = mavutil.mavlink_connection(
+            f"udpout:127.0.0.1:{port}", dialect=DIALECT, source_system=sysid, source_component=compid)
+
+    def heartbeat(self) -> None:
+        """One GCS HEARTBEAT (it also tells a udpin vehicle where to send)."""
+        self.conn.mav.heartbeat_send(mavlink.MAV_TYPE_GCS, mavlink.MAV_AUTOPILOT_INVALID, 0, 0, 0)
+
+    def command_long(self, command: int, *params: float) -> None:
+        """COMMAND_LONG to vehicle 1/1; missing params are 0."""
+        padded = list(params) + [0.0] * (7 - len(params))
+        self.conn.mav.command_long_send(1, 1, command, 0, *padded)
+
+    def receive(self, timeout_s: float) -> mavlink.MAVLink_message | None:
+        """The next message, or None after ``timeout_s``."""
+        return self.conn.recv_match(blocking=True, timeout=timeout_s)
+
+    def ack_for(self, command: int, timeout_s: float = 3.0) -> mavlink.MAVLink_message | None:
+        """The COMMAND_ACK for ``command`` addressed to this client, or None."""
+        deadline = time.monotonic() + timeout_s
+        while (remaining := deadline - time.monotonic()) > 0:
+            msg = self.conn.recv_match(type="COMMAND_ACK", blocking=True, timeout=remaining)
+            if msg is not None and msg.command == command and self.is_addressed(msg):
+                return msg
+        return None
+
+    def is_addressed(self, msg: mavlink.MAVLink_message) -> bool:
+        """True when ``msg`` (with target_system/target_component) is addressed to this client."""
+        return (msg.target_system, msg.target_component) == (self.sysid, self.compid)
+
+    def close(self) -> None:
+        """Release the socket."""
+        self.conn.close()
+
+
+def run_mavboat(args: list[str], cwd: Path, timeout_s: float = 30.0) -> subprocess.CompletedProcess:
+    """Run ``python -m mavboat ARGS`` to completion; stdout and stderr as text."""
+    return subprocess.run(
+        [sys.executable, "-m", "mavboat", *args], cwd=cwd, stdin=subprocess.DEVNULL,
+        capture_output=True, text=True, timeout=timeout_s,
+    )
 
 
 class MavProxy:
@@ -110,18 +334,19 @@ class MavProxy:
         )
         self.lines: "queue.Queue[str]" = queue.Queue()
         self.transcript: list[str] = []
-        threading.Thread(target=self._read, daemon=True).start()
+        threading.Thread(target=self._read, name="mavproxy-console", daemon=True).start()
 
     def _read(self) -> None:
         for line in self.proc.stdout:
             self.lines.put(line.rstrip("\n"))
 
     def send(self, command: str) -> None:
+        """Type one command line."""
         self.proc.stdin.write(command + "\n")
         self.proc.stdin.flush()
 
     def expect(self, pattern: str, timeout_s: float = 20.0) -> re.Match:
-        """Wait for a console line matching ``pattern``."""
+        """Wait for a console line matching ``pattern``; the lines before it are consumed."""
         regex = re.compile(pattern)
         deadline = time.monotonic() + timeout_s
         while time.monotonic() < deadline:
@@ -136,11 +361,12 @@ class MavProxy:
         raise AssertionError(f"MAVProxy never printed {pattern!r}; last lines:\n" + "\n".join(self.transcript[-30:]))
 
     def close(self) -> None:
+        """``exit`` on the console, then end of input; killed if it lingers."""
         if self.proc.poll() is None:
             try:
                 self.send("exit")
                 self.proc.stdin.close()
-            except (BrokenPipeError, ValueError):
+            except (BrokenPipeError, ValueError, OSError):
                 pass
             try:
                 self.proc.wait(5)
