@@ -29,8 +29,11 @@ from estimators.magnetometer import (
 from estimators.seed_attitude import SeedAttitudeConfig, SeedAttitudeEstimator
 from estimators.tilt_compass import (
     accel_tilt,
+    accel_tilt_xyz,
     tilt_compensated_heading,
     tilt_compensated_heading_seed,
+    tilt_compensated_heading_seed_xyz,
+    tilt_compensated_heading_xyz,
 )
 
 __all__ = [
@@ -52,11 +55,14 @@ __all__ = [
     "SeedAttitudeEstimator",
     "WorldMagneticModel",
     "accel_tilt",
+    "accel_tilt_xyz",
     "decimal_year",
     "declination_rad",
     "earth_field_ned_t",
     "fit_ellipsoid",
     "tilt_compensated_heading",
     "tilt_compensated_heading_seed",
+    "tilt_compensated_heading_seed_xyz",
+    "tilt_compensated_heading_xyz",
     "wrap_angle_rad",
 ]

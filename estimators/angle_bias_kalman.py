@@ -14,8 +14,36 @@ filterpy's ``KalmanFilter`` carries them out. Several channels run as one
 block-diagonal filterpy filter (state [angle_0, bias_0, angle_1, bias_1, ...]):
 mathematically identical to independent filters, since every matrix stays block
 diagonal. filterpy's cost is mostly per call, not per state: one 6-state
-predict+update costs about what one 2-state one does, so three channels cost
-~26 us here against ~74 us as three filters (``python -m estimators.bench``).
+predict+update costs about what one 2-state one does (``python -m estimators.bench``).
+
+filterpy's per-call overhead is kept down without changing its arithmetic:
+
+- F, B and Q are built once per time step and cached; a dt within 1e-9 relative
+  of the step in use reuses its matrices. That covers the rounding jitter of
+  differencing float timestamps (t = time_usec * 1e-6 gives a 10 ms step as
+  dt = 0.01 s +- 1e-14 s at t = 100 s, +- 5e-12 s at t = 10 h). Sharing moves an
+  angle by at most 1e-9 dt times the rate per step: 1e-11 rad at 1 rad/s and
+  dt = 10 ms, ~1e-14 rad for the real jitter.
+- H, R and the z buffer are built once per subset of measured channels; z is
+  filled in place.
+- filterpy's ``inv`` hook is its ``inv_diagonal``. The innovation covariance
+  S = H P H^T + R is diagonal: H picks one angle per row from distinct blocks of
+  a block-diagonal P, so the off-diagonal entries of H P H^T are sums of exact
+  zeros, and R is diagonal. The reciprocal of its diagonal is then its exact
+  inverse.
+- Once the covariance recursion reaches an exact floating-point fixed point
+  (the posterior P after a predict+update with every channel measured equals
+  the one before it, bit for bit; ~1150 steps at dt = 0.01 s with the seed's
+  tuning), the next steps with the same time step and every channel measured
+  would recompute the same prior P, gain K and posterior P, bit for bit. They
+  run through filterpy's ``predict_steadystate`` / ``update_steadystate``,
+  which compute x with the same operations and keep that K and P, so the
+  results are identical while skipping the covariance algebra. A different
+  time step or a missing measurement drops back to the full recursion from the
+  prior P the full predict would have produced.
+
+``tests/estimators`` checks S, and the whole filter, against a filterpy filter
+run the generic way (``np.linalg.inv``, full recursion every step).
 
 Units of the seed's constants: the thesis documents the call as
 ``getAngle(newAngle [deg], newRate [deg/s], dt [s])``, so Q_angle = 0.001,
@@ -33,10 +61,12 @@ angle kept in (-pi, pi], so a measurement of +179 deg against an estimate of
 """
 
 import math
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
+from operator import itemgetter
 
 import numpy as np
+from filterpy.common import inv_diagonal
 from filterpy.kalman import KalmanFilter
 
 from estimators.angles import wrap_angle_rad
@@ -95,14 +125,55 @@ SEED_TUNING = AngleBiasTuning.from_degrees(
 """The seed's Q_angle = 0.001, Q_bias = 0.003, R_angle = 0.03 (degree units), in radians."""
 
 
-@dataclass(frozen=True)
-class _MeasurementModel:
-    """H, R and the wrapping rows for one subset of measured channels."""
+_SAME_STEP_RELATIVE = 1e-9
+"""Time steps closer than this, relative, share F, B and Q (float timestamp jitter)."""
+_MAX_CACHED_TIME_STEPS = 16
+"""Time steps whose F, B, Q are kept; a jittering dt takes a few values, not hundreds."""
 
-    channels: list[int]
+
+def _same_step(dt_s: float, reference_dt_s: float) -> bool:
+    """dt within ``_SAME_STEP_RELATIVE`` of a (positive) reference step; False for NaN."""
+    return abs(dt_s - reference_dt_s) <= _SAME_STEP_RELATIVE * reference_dt_s
+
+
+@dataclass(frozen=True, eq=False)
+class _TimeStepModel:
+    """F, B and Q of the block filter for one time step dt_s (s)."""
+
+    dt_s: float
+    transition: np.ndarray
+    control: np.ndarray
+    process_noise: np.ndarray
+
+
+@dataclass(frozen=True, eq=False)
+class _MeasurementModel:
+    """H, R and the z buffer for one subset of measured channels.
+
+    ``pick`` takes the measured angles (in channel order, one per row of z) out of
+    the n given ones; ``wrapping_rows`` holds (row of z, channel) of the wrapping
+    channels; ``measurement_values`` is z as a flat (rows,) view.
+    """
+
+    row_count: int
+    pick: Callable[[Sequence[float]], float | tuple[float, ...]]
+    wrapping_rows: tuple[tuple[int, int], ...]
     matrix: np.ndarray
     noise: np.ndarray
-    wrapping_rows: tuple[int, ...]
+    measurement: np.ndarray
+    measurement_values: np.ndarray
+
+
+@dataclass(frozen=True, eq=False)
+class _SteadyState:
+    """A time step and measurement set at whose covariance fixed point the filter sits.
+
+    ``prior_covariance`` is the P every predict with that time step produces there.
+    """
+
+    time_step: _TimeStepModel
+    measurement: _MeasurementModel
+    prior_covariance: np.ndarray
 
 
 class AngleBiasKalman:
@@ -119,7 +190,8 @@ class AngleBiasKalman:
     -----
     As in the seed, the state and covariance start at zero; ``set_angle`` puts a
     first measurement into a channel's angle (the seed's ``setAngle``) without
-    touching its bias or covariance.
+    touching its bias or covariance. Rates and angles may be given as an ndarray
+    of shape (n,) or as a tuple of n floats (the cheaper form).
     """
 
     def __init__(self, tuning: AngleBiasTuning, wraps: Sequence[bool]) -> None:
@@ -127,14 +199,18 @@ class AngleBiasKalman:
             raise ValueError("AngleBiasKalman needs at least one channel, got wraps=[]")
         self._tuning = tuning
         self._wraps = tuple(bool(w) for w in wraps)
-        self._wrap_indices = tuple(i for i, w in enumerate(self._wraps) if w)
+        self._wrap_state_rows = tuple(2 * i for i, w in enumerate(self._wraps) if w)
         n = len(self._wraps)
         self._n = n
         self._filter = KalmanFilter(dim_x=2 * n, dim_z=n, dim_u=n)
-        self._filter.B = np.zeros((2 * n, n))
         self._filter.R = np.eye(n) * tuning.measurement_variance_rad2
+        self._filter.inv = inv_diagonal
         self._q_diagonal = np.tile([tuning.angle_noise_rad2_s, tuning.bias_noise_rad2_s3], n)
+        self._rates = np.zeros(n)
+        self._rates_column = self._rates.reshape(n, 1)
         self._dt_s = math.nan
+        self._time_step: _TimeStepModel | None = None
+        self._time_steps: dict[float, _TimeStepModel] = {}
         self._measurement_models: dict[tuple[bool, ...], _MeasurementModel] = {}
         self.reset()
 
@@ -147,6 +223,9 @@ class AngleBiasKalman:
         """Zero every angle, bias and covariance (the seed's start-up state)."""
         self._filter.x = np.zeros((2 * self._n, 1))
         self._filter.P = np.zeros((2 * self._n, 2 * self._n))
+        self._steady: _SteadyState | None = None
+        self._pending_prior: np.ndarray | None = None
+        self._cycle_start_covariance: np.ndarray | None = None
 
     def set_angle(self, channel: int, angle_rad: float) -> None:
         """Set one channel's angle estimate, rad, leaving its bias and covariance."""
@@ -158,45 +237,74 @@ class AngleBiasKalman:
             wrap_angle_rad(angle_rad) if self._wraps[channel] else angle_rad
         )
 
-    def predict(self, rates_rad_s: np.ndarray, dt_s: float) -> None:
+    def predict(self, rates_rad_s: np.ndarray | Sequence[float], dt_s: float) -> None:
         """Propagate every channel by its gyro rate over dt.
 
         Parameters
         ----------
-        rates_rad_s : ndarray, shape (n,)
+        rates_rad_s : ndarray, shape (n,), or tuple of n floats
             Measured rate of each channel's angle, rad/s (bias not removed).
         dt_s : float
             Time step, s, > 0.
         """
-        rates = np.asarray(rates_rad_s, dtype=float)
-        if rates.shape != (self._n,) or not np.isfinite(rates).all():
+        rates = self._channel_values("rates_rad_s", rates_rad_s)
+        if not all(map(math.isfinite, rates)):
             raise ValueError(f"rates_rad_s must be {self._n} finite values, got {rates_rad_s!r}")
         if dt_s != self._dt_s:
-            self._set_time_step(dt_s)
-        self._filter.predict(u=rates.reshape(self._n, 1))
+            self._use_time_step(dt_s)
+        self._rates[:] = rates
+        steady = self._steady
+        if (
+            steady is not None
+            and self._pending_prior is None
+            and steady.time_step is self._time_step
+        ):
+            self._filter.predict_steadystate(u=self._rates_column)
+            self._pending_prior = steady.prior_covariance
+        else:
+            self._leave_steady_state()
+            self._cycle_start_covariance = self._filter.P
+            self._filter.predict(u=self._rates_column)
         self._wrap_state()
 
-    def update(self, angles_rad: np.ndarray) -> None:
+    def update(self, angles_rad: np.ndarray | Sequence[float]) -> None:
         """Correct the channels with measured angles; NaN marks a channel not measured.
 
         Parameters
         ----------
-        angles_rad : ndarray, shape (n,)
-            Measured angle per channel, rad; NaN entries are skipped.
+        angles_rad : ndarray, shape (n,), or tuple of n floats
+            Measured angle per channel, rad; NaN (or infinite) entries are skipped.
         """
-        angles = np.asarray(angles_rad, dtype=float)
-        if angles.shape != (self._n,):
-            raise ValueError(f"angles_rad must have shape ({self._n},), got {angles.shape}")
-        measured = tuple(np.isfinite(angles).tolist())
-        if not any(measured):
-            return
-        model = self._measurement_model(measured)
-        predicted = model.matrix @ self._filter.x
-        innovation = angles[model.channels].reshape(-1, 1) - predicted
-        for row in model.wrapping_rows:
-            innovation[row, 0] = wrap_angle_rad(innovation[row, 0])
-        self._filter.update(predicted + innovation, R=model.noise, H=model.matrix)
+        angles = self._channel_values("angles_rad", angles_rad)
+        measured = tuple(map(math.isfinite, angles))
+        model = self._measurement_models.get(measured)
+        if model is None:
+            if not any(measured):
+                self._leave_steady_state()
+                self._cycle_start_covariance = None
+                return
+            model = self._measurement_model(measured)
+        values = model.measurement_values
+        values[:] = model.pick(angles)
+        state = self._filter.x
+        for row, channel in model.wrapping_rows:
+            predicted = state.item(2 * channel)
+            values[row] = predicted + wrap_angle_rad(angles[channel] - predicted)
+        steady = self._steady
+        if self._pending_prior is not None and steady is not None and model is steady.measurement:
+            self._filter.update_steadystate(model.measurement)
+            self._pending_prior = None
+        else:
+            self._leave_steady_state()
+            prior_covariance = self._filter.P
+            self._filter.update(model.measurement, R=model.noise, H=model.matrix)
+            self._settle_if_fixed_point(model, prior_covariance)
         self._wrap_state()
+
+    def angles_and_biases(self) -> tuple[list[float], list[float]]:
+        """Angle (rad) and gyro-bias (rad/s) estimate per channel, as two lists of floats."""
+        state: list[float] = self._filter.x.ravel().tolist()
+        return state[0::2], state[1::2]
 
     @property
     def angles_rad(self) -> np.ndarray:
@@ -212,42 +320,111 @@ class AngleBiasKalman:
 
     @property
     def angle_variances_rad2(self) -> np.ndarray:
-        """Angle variance per channel (P00 of each block), rad^2, shape (n,)."""
-        return np.diag(self._filter.P)[0::2].copy()
+        """Angle variance per channel (P00 of each block), rad^2, shape (n,), read-only.
+
+        A view of the covariance of this step, whose values never change: the
+        filter replaces P at each step instead of writing into it.
+        """
+        covariance = self._filter.P if self._pending_prior is None else self._pending_prior
+        return covariance.diagonal()[0::2]
 
     @property
     def bias_variances_rad2_s2(self) -> np.ndarray:
-        """Gyro-bias variance per channel (P11 of each block), (rad/s)^2, shape (n,)."""
-        return np.diag(self._filter.P)[1::2].copy()
+        """Gyro-bias variance per channel (P11 of each block), (rad/s)^2, shape (n,), read-only."""
+        covariance = self._filter.P if self._pending_prior is None else self._pending_prior
+        return covariance.diagonal()[1::2]
 
-    def _set_time_step(self, dt_s: float) -> None:
+    @property
+    def covariance(self) -> np.ndarray:
+        """The whole covariance P, order [angle_0, bias_0, angle_1, ...], (2n, 2n) (a copy)."""
+        covariance = self._filter.P if self._pending_prior is None else self._pending_prior
+        return covariance.copy()
+
+    @property
+    def settled(self) -> bool:
+        """The covariance sits at its fixed point: steps run filterpy's steady-state calls."""
+        return self._steady is not None
+
+    def _channel_values(
+        self, name: str, values: np.ndarray | Sequence[float]
+    ) -> Sequence[float]:
+        if type(values) is tuple and len(values) == self._n:
+            return values
+        array = np.asarray(values, dtype=float)
+        if array.shape != (self._n,):
+            raise ValueError(f"{name} must have shape ({self._n},), got {array.shape}")
+        floats: list[float] = array.tolist()
+        return floats
+
+    def _use_time_step(self, dt_s: float) -> None:
+        model = self._time_steps.get(dt_s)
+        if model is None:
+            current = self._time_step
+            if current is not None and _same_step(dt_s, current.dt_s):
+                model = current
+            else:
+                model = self._time_step_model(dt_s)
+            if len(self._time_steps) >= _MAX_CACHED_TIME_STEPS:
+                self._time_steps.clear()
+            self._time_steps[dt_s] = model
+        self._filter.F = model.transition
+        self._filter.B = model.control
+        self._filter.Q = model.process_noise
+        self._time_step = model
+        self._dt_s = dt_s
+
+    def _time_step_model(self, dt_s: float) -> _TimeStepModel:
         if not (math.isfinite(dt_s) and dt_s > 0.0):
             raise ValueError(f"dt_s must be finite and > 0, got {dt_s!r}")
         transition = np.eye(2 * self._n)
-        control = self._filter.B
+        control = np.zeros((2 * self._n, self._n))
         for channel in range(self._n):
             transition[2 * channel, 2 * channel + 1] = -dt_s
             control[2 * channel, channel] = dt_s
-        self._filter.F = transition
-        self._filter.Q = np.diag(self._q_diagonal * dt_s)
-        self._dt_s = dt_s
+        return _TimeStepModel(dt_s, transition, control, np.diag(self._q_diagonal * dt_s))
 
     def _measurement_model(self, measured: tuple[bool, ...]) -> _MeasurementModel:
-        model = self._measurement_models.get(measured)
-        if model is None:
-            channels = [c for c, m in enumerate(measured) if m]
-            matrix = np.zeros((len(channels), 2 * self._n))
-            for row, channel in enumerate(channels):
-                matrix[row, 2 * channel] = 1.0
-            model = _MeasurementModel(
-                channels=channels,
-                matrix=matrix,
-                noise=np.eye(len(channels)) * self._tuning.measurement_variance_rad2,
-                wrapping_rows=tuple(r for r, c in enumerate(channels) if self._wraps[c]),
-            )
-            self._measurement_models[measured] = model
+        channels = [c for c, m in enumerate(measured) if m]
+        size = len(channels)
+        matrix = np.zeros((size, 2 * self._n))
+        for row, channel in enumerate(channels):
+            matrix[row, 2 * channel] = 1.0
+        measurement = np.zeros((size, 1))
+        model = _MeasurementModel(
+            row_count=size,
+            pick=itemgetter(*channels),
+            wrapping_rows=tuple((r, c) for r, c in enumerate(channels) if self._wraps[c]),
+            matrix=matrix,
+            noise=np.eye(size) * self._tuning.measurement_variance_rad2,
+            measurement=measurement,
+            measurement_values=measurement.reshape(size),
+        )
+        self._measurement_models[measured] = model
         return model
 
+    def _settle_if_fixed_point(
+        self, model: _MeasurementModel, prior_covariance: np.ndarray
+    ) -> None:
+        """After a full update: enter the steady state if this cycle left P unchanged."""
+        start = self._cycle_start_covariance
+        self._cycle_start_covariance = None
+        if (
+            start is not None
+            and self._time_step is not None
+            and model.row_count == self._n
+            and self._filter.P.tobytes() == start.tobytes()
+        ):
+            self._steady = _SteadyState(self._time_step, model, prior_covariance)
+            self._filter.H = model.matrix
+
+    def _leave_steady_state(self) -> None:
+        """Back to the full recursion, from the prior P if a steady predict is pending."""
+        if self._pending_prior is not None:
+            self._filter.P = self._pending_prior
+            self._pending_prior = None
+        self._steady = None
+
     def _wrap_state(self) -> None:
-        for channel in self._wrap_indices:
-            self._filter.x[2 * channel, 0] = wrap_angle_rad(self._filter.x[2 * channel, 0])
+        state = self._filter.x
+        for row in self._wrap_state_rows:
+            state[row, 0] = wrap_angle_rad(state.item(row))

@@ -2,8 +2,15 @@
 
 Prints microseconds per call (best of several repeats, so other load on a shared
 machine shows less) for the seed attitude update and its parts, the filterpy
-filter as one 6-state block against three 2-state filters, the WMM with and
-without its cache, and one ellipsoid fit.
+filter as one 6-state block against three 2-state filters and against filterpy
+driven the generic way, the WMM with and without its cache, and one ellipsoid fit.
+
+The attitude filters cost less once their covariance has settled (after ~1150
+steps at 100 Hz; see ``estimators.angle_bias_kalman``), so both regimes are
+timed: "settling" is the first 1000 steps after a reset, "settled" the steps
+after that. The baseline is the same 6-state model run through filterpy's
+generic predict/update with ``np.linalg.inv`` and arrays built per call, as the
+block filter did before these savings (the whole update then cost ~63 us here).
 """
 
 import argparse
@@ -12,8 +19,10 @@ import timeit
 from collections.abc import Callable
 
 import numpy as np
+from filterpy.kalman import KalmanFilter
 
 from estimators.angle_bias_kalman import SEED_TUNING, AngleBiasKalman
+from estimators.angles import wrap_angle_rad
 from estimators.declination import WorldMagneticModel
 from estimators.magnetometer import fit_ellipsoid
 from estimators.seed_attitude import SeedAttitudeEstimator
@@ -21,6 +30,9 @@ from estimators.tilt_compass import accel_tilt, tilt_compensated_heading
 
 _FIELD_BODY_T = np.array([23.4e-6, 1.6e-6, 41.3e-6])
 _LEVEL_ACCEL_M_S2 = np.array([0.0, 0.0, -9.80665])
+_DT_S = 0.01
+_SETTLING_STEPS = 1000
+"""Steps timed after each reset: all before the covariance settles (~1150 at 100 Hz)."""
 
 
 def _best_us_per_call(call: Callable[[], object], calls: int, repeats: int) -> float:
@@ -35,36 +47,96 @@ def _noisy_inputs(count: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     return accel, gyro, mag
 
 
-def _seed_update_cost(calls: int, repeats: int) -> float:
+def _seed_update_costs(calls: int, repeats: int) -> tuple[float, float]:
+    """us per update while settling and once settled."""
     estimator = SeedAttitudeEstimator()
-    accel, gyro, mag = _noisy_inputs(calls)
+    accel, gyro, mag = _noisy_inputs(max(calls, _SETTLING_STEPS))
     declination_rad = math.radians(4.0)
 
-    def run() -> None:
+    def settling() -> None:
+        estimator.reset()
+        for k in range(_SETTLING_STEPS):
+            estimator.update(accel[k], gyro[k], mag[k], _DT_S, declination_rad)
+        if estimator.covariance_settled:
+            raise RuntimeError("the covariance settled early: the settling figure is wrong")
+
+    def settled() -> None:
         for k in range(calls):
-            estimator.update(accel[k], gyro[k], mag[k], 0.01, declination_rad)
+            estimator.update(accel[k], gyro[k], mag[k], _DT_S, declination_rad)
 
-    run()
-    return min(timeit.repeat(run, number=1, repeat=repeats)) / calls * 1e6
+    settling_us = min(timeit.repeat(settling, number=1, repeat=repeats)) / _SETTLING_STEPS * 1e6
+    while not estimator.covariance_settled:
+        settled()
+    settled_us = min(timeit.repeat(settled, number=1, repeat=repeats)) / calls * 1e6
+    if not estimator.covariance_settled:
+        raise RuntimeError("the covariance left its fixed point: the settled figure is wrong")
+    return settling_us, settled_us
 
 
-def _kalman_costs(calls: int, repeats: int) -> tuple[float, float]:
+def _rates_and_angles(count: int) -> list[tuple[np.ndarray, np.ndarray]]:
+    rng = np.random.default_rng(2)
+    rates = rng.normal(0.0, 0.02, (count, 3))
+    angles = np.array([0.02, -0.01, 1.0]) + rng.normal(0.0, 0.01, (count, 3))
+    return list(zip(rates, angles, strict=True))
+
+
+def _block_costs(calls: int, repeats: int) -> tuple[float, float, float]:
+    """us per predict+update: AngleBiasKalman settling and settled, and three 2-state ones."""
     block = AngleBiasKalman(SEED_TUNING, wraps=(False, False, True))
     singles = [AngleBiasKalman(SEED_TUNING, wraps=(w,)) for w in (False, False, True)]
-    rates, angles = np.array([0.01, -0.02, 0.03]), np.array([0.02, -0.01, 1.0])
+    steps = _rates_and_angles(max(calls, _SETTLING_STEPS))
 
-    def block_step() -> None:
-        block.predict(rates, 0.01)
-        block.update(angles)
+    def block_steps(count: int) -> None:
+        for rates, angles in steps[:count]:
+            block.predict(rates, _DT_S)
+            block.update(angles)
 
-    def singles_step() -> None:
-        for channel, single in enumerate(singles):
-            single.predict(rates[channel : channel + 1], 0.01)
-            single.update(angles[channel : channel + 1])
+    def settling() -> None:
+        block.reset()
+        block_steps(_SETTLING_STEPS)
 
-    return _best_us_per_call(block_step, calls, repeats), _best_us_per_call(
-        singles_step, calls, repeats
-    )
+    def singles_steps() -> None:
+        for rates, angles in steps[:calls]:
+            for channel, single in enumerate(singles):
+                single.predict(rates[channel : channel + 1], _DT_S)
+                single.update(angles[channel : channel + 1])
+
+    settling_us = min(timeit.repeat(settling, number=1, repeat=repeats)) / _SETTLING_STEPS * 1e6
+    block_steps(_SETTLING_STEPS * 2)
+    settled_us = min(timeit.repeat(lambda: block_steps(calls), number=1, repeat=repeats)) / calls
+    singles_steps()
+    singles_us = min(timeit.repeat(singles_steps, number=1, repeat=repeats)) / calls
+    return settling_us, settled_us * 1e6, singles_us * 1e6
+
+
+def _generic_filterpy_cost(calls: int, repeats: int) -> float:
+    """us per predict+update of the same 6-state model through filterpy's generic calls."""
+    n = 3
+    kalman = KalmanFilter(dim_x=2 * n, dim_z=n, dim_u=n)
+    kalman.x = np.zeros((2 * n, 1))
+    kalman.P = np.zeros((2 * n, 2 * n))
+    kalman.R = np.eye(n) * SEED_TUNING.measurement_variance_rad2
+    q_diagonal = np.tile([SEED_TUNING.angle_noise_rad2_s, SEED_TUNING.bias_noise_rad2_s3], n)
+    measurement_matrix = np.zeros((n, 2 * n))
+    measurement_matrix[range(n), range(0, 2 * n, 2)] = 1.0
+    steps = _rates_and_angles(calls)
+
+    def generic_steps() -> None:
+        for rates, angles in steps:
+            transition = np.eye(2 * n)
+            control = np.zeros((2 * n, n))
+            for channel in range(n):
+                transition[2 * channel, 2 * channel + 1] = -_DT_S
+                control[2 * channel, channel] = _DT_S
+            kalman.F, kalman.B, kalman.Q = transition, control, np.diag(q_diagonal * _DT_S)
+            kalman.predict(u=np.asarray(rates, dtype=float).reshape(n, 1))
+            predicted = measurement_matrix @ kalman.x
+            innovation = np.asarray(angles, dtype=float).reshape(n, 1) - predicted
+            innovation[2, 0] = wrap_angle_rad(innovation[2, 0])
+            kalman.update(predicted + innovation, R=kalman.R, H=measurement_matrix)
+
+    generic_steps()
+    return min(timeit.repeat(generic_steps, number=1, repeat=repeats)) / calls * 1e6
 
 
 def _wmm_costs(calls: int, repeats: int) -> tuple[float, float]:
@@ -98,12 +170,18 @@ def main(argv: list[str] | None = None) -> None:
     args = parser.parse_args(argv)
     calls, repeats = args.calls, args.repeats
 
-    block_us, singles_us = _kalman_costs(calls, repeats)
+    update_settling_us, update_settled_us = _seed_update_costs(calls, repeats)
+    block_settling_us, block_settled_us, singles_us = _block_costs(calls, repeats)
     uncached_us, cached_us = _wmm_costs(max(calls // 20, 1), repeats)
     figures = [
-        ("SeedAttitudeEstimator.update", _seed_update_cost(calls, repeats), "us"),
-        ("AngleBiasKalman 3 channels, one 6-state filterpy predict+update", block_us, "us"),
-        ("AngleBiasKalman as 3 separate 2-state filters, predict+update", singles_us, "us"),
+        ("SeedAttitudeEstimator.update, settled", update_settled_us, "us"),
+        ("SeedAttitudeEstimator.update, settling", update_settling_us, "us"),
+        ("AngleBiasKalman 3 channels predict+update, settled", block_settled_us, "us"),
+        ("AngleBiasKalman 3 channels predict+update, settling", block_settling_us, "us"),
+        ("baseline: same 6-state filter, filterpy generic calls", _generic_filterpy_cost(
+            calls, repeats
+        ), "us"),
+        ("AngleBiasKalman as 3 separate 2-state filters, settled", singles_us, "us"),
         (
             "accel_tilt",
             _best_us_per_call(lambda: accel_tilt(_LEVEL_ACCEL_M_S2), calls, repeats),

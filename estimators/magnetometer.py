@@ -7,7 +7,7 @@ h = W (m - b).
 """
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -46,6 +46,8 @@ class MagCalibration:
     hard_iron_t: np.ndarray
     soft_iron_correction: np.ndarray
     fit_residual_rms_t: float | None = None
+    _hard_iron_xyz: tuple[float, ...] = field(init=False, repr=False)
+    _correction_rows: tuple[tuple[float, ...], ...] = field(init=False, repr=False)
 
     def __post_init__(self) -> None:
         hard_iron = np.array(self.hard_iron_t, dtype=float)
@@ -67,6 +69,8 @@ class MagCalibration:
         soft_iron.flags.writeable = False
         object.__setattr__(self, "hard_iron_t", hard_iron)
         object.__setattr__(self, "soft_iron_correction", soft_iron)
+        object.__setattr__(self, "_hard_iron_xyz", tuple(hard_iron.tolist()))
+        object.__setattr__(self, "_correction_rows", tuple(map(tuple, soft_iron.tolist())))
 
     @classmethod
     def identity(cls) -> "MagCalibration":
@@ -79,6 +83,21 @@ class MagCalibration:
             np.asarray(raw_t, dtype=float) - self.hard_iron_t
         )
         return corrected
+
+    def apply_xyz(self, raw_x: float, raw_y: float, raw_z: float) -> tuple[float, float, float]:
+        """``apply`` on three floats (tesla, body FRD), in plain float arithmetic.
+
+        The per-sample path of ``GatedMagnetometer``: numpy's per-call overhead on a
+        3-vector costs more than the nine products.
+        """
+        b_x, b_y, b_z = self._hard_iron_xyz
+        row_x, row_y, row_z = self._correction_rows
+        d_x, d_y, d_z = raw_x - b_x, raw_y - b_y, raw_z - b_z
+        return (
+            row_x[0] * d_x + row_x[1] * d_y + row_x[2] * d_z,
+            row_y[0] * d_x + row_y[1] * d_y + row_y[2] * d_z,
+            row_z[0] * d_x + row_z[1] * d_y + row_z[2] * d_z,
+        )
 
 
 @dataclass(frozen=True)
@@ -112,11 +131,26 @@ class MagGate:
             )
 
     def accepts(self, raw_t: np.ndarray, corrected_t: np.ndarray) -> bool:
-        """True when the raw sample and its corrected vector pass both tests."""
-        if not bool(np.all(np.abs(raw_t) < self.axis_limit_t)):
+        """True when the raw sample and its corrected vector (tesla, shape (3,)) pass both tests."""
+        raw_x, raw_y, raw_z = np.asarray(raw_t, dtype=float).tolist()
+        return self.accepts_xyz(
+            raw_x, raw_y, raw_z, *np.asarray(corrected_t, dtype=float).tolist()
+        )
+
+    def accepts_xyz(
+        self,
+        raw_x: float,
+        raw_y: float,
+        raw_z: float,
+        corrected_x: float,
+        corrected_y: float,
+        corrected_z: float,
+    ) -> bool:
+        """``accepts`` on the six components, tesla (NaN anywhere fails)."""
+        limit_t = self.axis_limit_t
+        if not (abs(raw_x) < limit_t and abs(raw_y) < limit_t and abs(raw_z) < limit_t):
             return False
-        norm_t = float(np.linalg.norm(corrected_t))
-        return self.min_norm_t < norm_t < self.max_norm_t
+        return self.min_norm_t < math.hypot(corrected_x, corrected_y, corrected_z) < self.max_norm_t
 
 
 SEED_MAG_GATE = MagGate(
@@ -146,30 +180,46 @@ class GatedMagnetometer:
     def __init__(self, calibration: MagCalibration, gate: MagGate | None) -> None:
         self._calibration = calibration
         self._gate = gate
-        self._last_good_t: np.ndarray | None = None
+        self._last_good_xyz_t: tuple[float, float, float] | None = None
+        self._last_good_array_t: np.ndarray | None = None
 
     def reset(self) -> None:
         """Forget the last good sample."""
-        self._last_good_t = None
+        self._last_good_xyz_t = None
+        self._last_good_array_t = None
 
     def offer(self, raw_t: np.ndarray) -> bool:
         """Calibrate and gate one raw sample (tesla, body FRD); True if it was accepted."""
         raw = np.asarray(raw_t, dtype=float)
         if raw.shape != (3,):
             raise ValueError(f"magnetometer sample must have shape (3,), got {raw.shape}")
-        if not np.isfinite(raw).all():
+        raw_x, raw_y, raw_z = raw.tolist()
+        return self.offer_xyz(raw_x, raw_y, raw_z)
+
+    def offer_xyz(self, raw_x: float, raw_y: float, raw_z: float) -> bool:
+        """``offer`` on the three raw components, tesla, body FRD."""
+        if not (math.isfinite(raw_x) and math.isfinite(raw_y) and math.isfinite(raw_z)):
             return False
-        corrected = self._calibration.apply(raw)
-        if self._gate is not None and not self._gate.accepts(raw, corrected):
+        corrected = self._calibration.apply_xyz(raw_x, raw_y, raw_z)
+        if self._gate is not None and not self._gate.accepts_xyz(raw_x, raw_y, raw_z, *corrected):
             return False
-        corrected.flags.writeable = False
-        self._last_good_t = corrected
+        self._last_good_xyz_t = corrected
+        self._last_good_array_t = None
         return True
 
     @property
     def last_good_t(self) -> np.ndarray | None:
         """The last accepted corrected sample, tesla, shape (3,) read-only; None before any."""
-        return self._last_good_t
+        if self._last_good_array_t is None and self._last_good_xyz_t is not None:
+            held = np.array(self._last_good_xyz_t)
+            held.flags.writeable = False
+            self._last_good_array_t = held
+        return self._last_good_array_t
+
+    @property
+    def last_good_xyz_t(self) -> tuple[float, float, float] | None:
+        """``last_good_t`` as three floats, tesla; None before any."""
+        return self._last_good_xyz_t
 
 
 def fit_ellipsoid(samples_t: np.ndarray, field_t: float) -> MagCalibration:

@@ -37,13 +37,13 @@ from estimators.angles import wrap_angle_rad
 from estimators.base import AttitudeEstimate
 from estimators.magnetometer import SEED_MAG_GATE, GatedMagnetometer, MagCalibration, MagGate
 from estimators.tilt_compass import (
-    accel_tilt,
-    tilt_compensated_heading,
-    tilt_compensated_heading_seed,
+    accel_tilt_xyz,
+    tilt_compensated_heading_seed_xyz,
+    tilt_compensated_heading_xyz,
 )
 
 _ROLL, _PITCH, _YAW = 0, 1, 2
-_NAN = math.nan
+_FLOAT64 = np.dtype(np.float64)
 
 
 @dataclass(frozen=True)
@@ -107,10 +107,11 @@ class SeedAttitudeEstimator:
     def __init__(self, config: SeedAttitudeConfig | None = None) -> None:
         self._config = config if config is not None else SeedAttitudeConfig()
         self._heading_from_mag = (
-            tilt_compensated_heading
+            tilt_compensated_heading_xyz
             if self._config.tilt_compensation == "exact"
-            else tilt_compensated_heading_seed
+            else tilt_compensated_heading_seed_xyz
         )
+        self._mag_hold_limit_s = self._config.mag_hold_limit_s
         self._max_healthy_variance_rad2 = self._config.max_healthy_angle_std_rad**2
         self._kalman = AngleBiasKalman(self._config.tuning, wraps=(False, False, True))
         self._magnetometer = GatedMagnetometer(self._config.mag_calibration, self._config.mag_gate)
@@ -124,7 +125,16 @@ class SeedAttitudeEstimator:
         self._heading_initialised = False
         self._mag_age_s = math.inf
         self._declination_rad = 0.0
-        self._rates_rad_s = np.zeros(3)
+        self._rates_rad_s = (0.0, 0.0, 0.0)
+
+    @property
+    def covariance_settled(self) -> bool:
+        """The filters' covariance has reached its fixed point (updates then cost less).
+
+        Updates then run filterpy's steady-state calls, with the same results; see
+        ``estimators.angle_bias_kalman``.
+        """
+        return self._kalman.settled
 
     def update(
         self,
@@ -141,71 +151,90 @@ class SeedAttitudeEstimator:
         ValueError
             An input vector of the wrong shape (a programming error, not bad data).
         """
-        accel = _vector3("accel_m_s2", accel_m_s2)
-        gyro = _vector3("gyro_rad_s", gyro_rad_s)
-        mag = None if mag_t is None else _vector3("mag_t", mag_t)
+        f_x, f_y, f_z = _floats3("accel_m_s2", accel_m_s2)
+        rate_x, rate_y, rate_z = _floats3("gyro_rad_s", gyro_rad_s)
+        mag = None if mag_t is None else _floats3("mag_t", mag_t)
+        isfinite = math.isfinite
         step_valid = (
-            bool(np.isfinite(accel).all() and np.isfinite(gyro).all())
-            and math.isfinite(dt_s)
+            isfinite(f_x)
+            and isfinite(f_y)
+            and isfinite(f_z)
+            and isfinite(rate_x)
+            and isfinite(rate_y)
+            and isfinite(rate_z)
+            and isfinite(dt_s)
             and dt_s > 0.0
-            and math.isfinite(declination_rad)
+            and isfinite(declination_rad)
         )
         if not step_valid:
-            return self._estimate(mag_accepted=False, inputs_valid=False)
+            angles, biases = self._kalman.angles_and_biases()
+            return self._estimate(angles, biases, mag_accepted=False, inputs_valid=False)
 
-        measured_roll_rad, measured_pitch_rad = accel_tilt(accel)
+        kalman = self._kalman
+        measured_roll_rad, measured_pitch_rad = accel_tilt_xyz(f_x, f_y, f_z)
         if not self._tilt_initialised:
-            self._kalman.set_angle(_ROLL, measured_roll_rad)
-            self._kalman.set_angle(_PITCH, measured_pitch_rad)
+            kalman.set_angle(_ROLL, measured_roll_rad)
+            kalman.set_angle(_PITCH, measured_pitch_rad)
             self._tilt_initialised = True
-        self._kalman.predict(gyro, dt_s)
+        kalman.predict((rate_x, rate_y, rate_z), dt_s)
 
-        mag_accepted = mag is not None and self._magnetometer.offer(mag)
+        mag_accepted = mag is not None and self._magnetometer.offer_xyz(*mag)
         self._mag_age_s = 0.0 if mag_accepted else self._mag_age_s + dt_s
-        held_sample_t = self._magnetometer.last_good_t
-        measured_heading_rad = _NAN
-        if held_sample_t is not None and self._mag_age_s <= self._config.mag_hold_limit_s:
-            roll_rad, pitch_rad, _ = self._kalman.angles_rad
-            measured_heading_rad = self._heading_from_mag(held_sample_t, roll_rad, pitch_rad)
+        held_sample_t = self._magnetometer.last_good_xyz_t
+        measured_heading_rad = math.nan
+        if held_sample_t is not None and self._mag_age_s <= self._mag_hold_limit_s:
+            (roll_rad, pitch_rad, _), _ = kalman.angles_and_biases()
+            measured_heading_rad = self._heading_from_mag(*held_sample_t, roll_rad, pitch_rad)
             if not self._heading_initialised:
-                self._kalman.set_angle(_YAW, measured_heading_rad)
+                kalman.set_angle(_YAW, measured_heading_rad)
                 self._heading_initialised = True
-        self._kalman.update(np.array([measured_roll_rad, measured_pitch_rad, measured_heading_rad]))
+        kalman.update((measured_roll_rad, measured_pitch_rad, measured_heading_rad))
 
         self._declination_rad = declination_rad
-        self._rates_rad_s = gyro - self._kalman.biases_rad_s
-        mag_valid = mag is None or bool(np.isfinite(mag).all())
-        return self._estimate(mag_accepted=mag_accepted, inputs_valid=mag_valid)
+        angles, biases = kalman.angles_and_biases()
+        self._rates_rad_s = (rate_x - biases[0], rate_y - biases[1], rate_z - biases[2])
+        mag_valid = mag is None or (isfinite(mag[0]) and isfinite(mag[1]) and isfinite(mag[2]))
+        return self._estimate(angles, biases, mag_accepted=mag_accepted, inputs_valid=mag_valid)
 
-    def _estimate(self, mag_accepted: bool, inputs_valid: bool) -> AttitudeEstimate:
-        roll_rad, pitch_rad, magnetic_heading_rad = self._kalman.angles_rad
+    def _estimate(
+        self, angles: list[float], biases: list[float], mag_accepted: bool, inputs_valid: bool
+    ) -> AttitudeEstimate:
+        roll_rad, pitch_rad, magnetic_heading_rad = angles
         variances = self._kalman.angle_variances_rad2
-        biases = self._kalman.biases_rad_s
-        rates = self._rates_rad_s
-        variances.flags.writeable = False
-        biases.flags.writeable = False
+        roll_variance, pitch_variance, heading_variance = variances.tolist()
+        bound = self._max_healthy_variance_rad2
         healthy = (
             inputs_valid
             and self._tilt_initialised
             and self._heading_initialised
-            and bool(np.all(variances <= self._max_healthy_variance_rad2))
+            and roll_variance <= bound
+            and pitch_variance <= bound
+            and heading_variance <= bound
         )
+        bias_array = np.array(biases)
+        bias_array.flags.writeable = False
+        roll_rate, pitch_rate, yaw_rate = self._rates_rad_s
         return AttitudeEstimate(
-            roll_rad=float(roll_rad),
-            pitch_rad=float(pitch_rad),
-            yaw_rad=wrap_angle_rad(float(magnetic_heading_rad) + self._declination_rad),
-            roll_rate_rad_s=float(rates[0]),
-            pitch_rate_rad_s=float(rates[1]),
-            yaw_rate_rad_s=float(rates[2]),
-            gyro_bias_rad_s=biases,
-            angle_variances_rad2=variances,
-            mag_accepted=mag_accepted,
-            healthy=healthy,
+            roll_rad,
+            pitch_rad,
+            wrap_angle_rad(magnetic_heading_rad + self._declination_rad),
+            roll_rate,
+            pitch_rate,
+            yaw_rate,
+            bias_array,
+            variances,
+            mag_accepted,
+            healthy,
         )
 
 
-def _vector3(name: str, value: np.ndarray) -> np.ndarray:
+def _floats3(name: str, value: np.ndarray) -> tuple[float, float, float]:
+    """A 3-vector's components as floats; ValueError naming the input if it is not (3,)."""
+    if type(value) is np.ndarray and value.dtype is _FLOAT64 and value.shape == (3,):
+        x, y, z = value.tolist()
+        return x, y, z
     vector = np.asarray(value, dtype=float)
     if vector.shape != (3,):
         raise ValueError(f"{name} must have shape (3,), got {vector.shape}")
-    return vector
+    x, y, z = vector.tolist()
+    return x, y, z

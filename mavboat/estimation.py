@@ -63,7 +63,9 @@ class StateEstimator:
         """Advance the attitude estimate by one IMU sample."""
         dt = _NOMINAL_IMU_DT_S
         if self._last_imu_time_s is not None:
-            dt = sample.time_s - self._last_imu_time_s
+            # Whole microseconds, as the sensor stamps them: the same step gives the same dt bit
+            # for bit, which lets the filter reuse its matrices.
+            dt = round((sample.time_s - self._last_imu_time_s) * 1e6) * 1e-6
             if not 0.0 < dt <= _MAX_IMU_DT_S:
                 dt = _NOMINAL_IMU_DT_S
         self._last_imu_time_s = sample.time_s

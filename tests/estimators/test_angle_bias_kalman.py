@@ -4,6 +4,8 @@ import math
 
 import numpy as np
 import pytest
+from filterpy.common import inv_diagonal
+from filterpy.kalman import KalmanFilter
 
 from estimators.angle_bias_kalman import SEED_TUNING, AngleBiasKalman, AngleBiasTuning
 
@@ -206,3 +208,160 @@ def test_tuning_rejects_bad_values() -> None:
         AngleBiasTuning(1e-6, 1e-6, 0.0)
     with pytest.raises(ValueError, match="angle_noise_rad2_s"):
         AngleBiasTuning(-1.0, 1e-6, 1e-6)
+
+
+class GenericFilterpyBank:
+    """The same block filter run the generic way: filterpy's np.linalg.inv, the full
+    recursion every step, F, B, Q, H and R built afresh at each call."""
+
+    def __init__(self, tuning: AngleBiasTuning, wraps: list[bool]) -> None:
+        n = len(wraps)
+        self.n, self.wraps, self.tuning = n, wraps, tuning
+        self.filter = KalmanFilter(dim_x=2 * n, dim_z=n, dim_u=n)
+        self.filter.x = np.zeros((2 * n, 1))
+        self.filter.P = np.zeros((2 * n, 2 * n))
+
+    def predict(self, rates: np.ndarray, dt_s: float) -> None:
+        n = self.n
+        transition, control = np.eye(2 * n), np.zeros((2 * n, n))
+        for channel in range(n):
+            transition[2 * channel, 2 * channel + 1] = -dt_s
+            control[2 * channel, channel] = dt_s
+        q = np.tile([self.tuning.angle_noise_rad2_s, self.tuning.bias_noise_rad2_s3], n) * dt_s
+        self.filter.predict(u=rates.reshape(n, 1), B=control, F=transition, Q=np.diag(q))
+        self._wrap()
+
+    def update(self, angles: np.ndarray) -> None:
+        channels = [c for c in range(self.n) if math.isfinite(angles[c])]
+        if not channels:
+            return
+        matrix = np.zeros((len(channels), 2 * self.n))
+        for row, channel in enumerate(channels):
+            matrix[row, 2 * channel] = 1.0
+        predicted = matrix @ self.filter.x
+        innovation = angles[channels].reshape(-1, 1) - predicted
+        for row, channel in enumerate(channels):
+            if self.wraps[channel]:
+                innovation[row, 0] = math.remainder(innovation[row, 0], 2 * math.pi)
+        noise = np.eye(len(channels)) * self.tuning.measurement_variance_rad2
+        self.filter.update(predicted + innovation, R=noise, H=matrix)
+        self._wrap()
+
+    def _wrap(self) -> None:
+        for channel in range(self.n):
+            if self.wraps[channel]:
+                angle = math.remainder(self.filter.x[2 * channel, 0], 2 * math.pi)
+                self.filter.x[2 * channel, 0] = math.pi if angle == -math.pi else angle
+
+
+def test_innovation_covariance_is_diagonal_so_the_diagonal_inverse_is_exact() -> None:
+    """P stays block diagonal with exact zeros off the blocks, for any dt and measured subset;
+    so S = H P H^T + R is diagonal and filterpy's inv_diagonal equals np.linalg.inv bit for bit."""
+    rng = np.random.default_rng(13)
+    wraps = [False, False, True]
+    bank = AngleBiasKalman(SEED_TUNING, wraps=wraps)
+    off_block = np.ones((6, 6), dtype=bool)
+    for channel in range(3):
+        off_block[2 * channel : 2 * channel + 2, 2 * channel : 2 * channel + 2] = False
+    for step in range(3000):
+        bank.predict(rng.normal(0.0, 0.5, 3), float(rng.choice([0.01, 0.008, 0.02])))
+        angles = rng.normal(0.0, 0.3, 3)
+        angles[rng.random(3) < 0.2] = math.nan
+        covariance = bank.covariance
+        assert np.all(covariance[off_block] == 0.0), f"step {step}"
+        channels = [c for c in range(3) if math.isfinite(angles[c])]
+        if channels:
+            matrix = np.zeros((len(channels), 6))
+            matrix[range(len(channels)), [2 * c for c in channels]] = 1.0
+            innovation_covariance = matrix @ covariance @ matrix.T + np.eye(len(channels)) * (
+                SEED_TUNING.measurement_variance_rad2
+            )
+            off_diagonal = ~np.eye(len(channels), dtype=bool)
+            assert np.all(innovation_covariance[off_diagonal] == 0.0)
+            np.testing.assert_array_equal(
+                inv_diagonal(innovation_covariance), np.linalg.inv(innovation_covariance)
+            )
+        bank.update(angles)
+
+
+def test_matches_filterpy_run_the_generic_way() -> None:
+    """The cached matrices, diagonal inverse and steady-state calls change nothing: x and P
+    equal a generic filterpy run, through settling, steady stretches, dt changes (including
+    ones just outside the 1e-9 sharing window), unmeasured channels and double predicts."""
+    rng = np.random.default_rng(17)
+    wraps = [False, False, True]
+    bank = AngleBiasKalman(SEED_TUNING, wraps=wraps)
+    generic = GenericFilterpyBank(SEED_TUNING, wraps)
+    settled_steps = 0
+    for step in range(9000):
+        dt_s = 0.01
+        if 3000 <= step < 3200:
+            dt_s = 0.01 * (1.0 + 1e-7) if step % 2 else 0.01  # distinct steps: not shared
+        elif 5000 <= step < 5100:
+            dt_s = 0.02
+        rates = rng.normal(0.0, 1.0, 3)
+        angles = np.array(
+            [rng.normal(0.1, 0.05), rng.normal(-0.2, 0.05), rng.uniform(-math.pi, math.pi)]
+        )
+        if 6000 <= step < 6050:
+            angles[2] = math.nan
+        if step in (7000, 7001):
+            angles[:] = math.nan
+        for kalman in (bank, generic):
+            kalman.predict(rates, dt_s)
+            if step == 8000:
+                kalman.predict(rates, dt_s)
+        np.testing.assert_allclose(bank.covariance, generic.filter.P, rtol=1e-12, atol=0)
+        np.testing.assert_allclose(
+            bank.angle_variances_rad2, np.diag(generic.filter.P)[0::2], rtol=1e-12, atol=0
+        )
+        bank.update(angles)
+        generic.update(angles)
+        settled_steps += bank.settled
+        state = generic.filter.x[:, 0]
+        np.testing.assert_allclose(bank.angles_rad, state[0::2], rtol=0, atol=1e-12)
+        np.testing.assert_allclose(bank.biases_rad_s, state[1::2], rtol=0, atol=1e-12)
+        np.testing.assert_allclose(bank.covariance, generic.filter.P, rtol=1e-12, atol=0)
+    assert settled_steps > 2500
+
+
+def test_zero_process_noise_with_a_channel_never_measured() -> None:
+    """With Q = 0 the zero covariance is a fixed point from the start, measured or not:
+    a steady state may only be taken with every channel measured."""
+    tuning = AngleBiasTuning(0.0, 0.0, SEED_TUNING.measurement_variance_rad2)
+    bank = AngleBiasKalman(tuning, wraps=[False, True])
+    generic = GenericFilterpyBank(tuning, [False, True])
+    for _ in range(20):
+        for kalman in (bank, generic):
+            kalman.predict(np.array([0.3, -0.2]), 0.01)
+            kalman.update(np.array([0.1, math.nan]))
+    np.testing.assert_allclose(bank.angles_rad, generic.filter.x[0::2, 0], rtol=0, atol=1e-15)
+
+
+def test_settles_and_leaves_the_steady_state() -> None:
+    bank = AngleBiasKalman(SEED_TUNING, wraps=[False, True])
+    for _ in range(1500):
+        bank.predict((0.01, -0.02), 0.01)
+        bank.update((0.1, 2.0))
+    assert bank.settled
+    bank.predict((0.01, -0.02), 0.01 * (1.0 + 1e-12))  # float timestamp jitter: same step
+    bank.update((0.1, 2.0))
+    assert bank.settled
+    bank.predict((0.01, -0.02), 0.011)
+    assert not bank.settled
+    bank.update((0.1, 2.0))
+    bank.reset()
+    assert not bank.settled
+
+
+def test_variances_are_read_only_snapshots() -> None:
+    bank = AngleBiasKalman(SEED_TUNING, wraps=[False])
+    bank.predict((0.0,), 0.01)
+    variances = bank.angle_variances_rad2
+    kept = variances.copy()
+    with pytest.raises(ValueError):
+        variances[0] = 1.0
+    for _ in range(2000):
+        bank.predict((0.0,), 0.01)
+        bank.update((0.1,))
+    np.testing.assert_array_equal(variances, kept)

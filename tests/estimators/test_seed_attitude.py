@@ -342,3 +342,25 @@ def test_estimate_arrays_are_read_only() -> None:
         estimate.gyro_bias_rad_s[0] = 1.0
     with pytest.raises(AttributeError):
         estimate.healthy = True  # type: ignore[misc]
+
+
+def test_estimate_arrays_keep_their_values_through_later_updates() -> None:
+    """The arrays of an estimate are a snapshot: settling, a compass gap and a reset
+    afterwards leave them as they were."""
+    rng = np.random.default_rng(40)
+    motion = _static(20.0, 0.7)
+    accel, gyro, mag = imu_samples(motion, _magnetic_field_ned(), _errors(), rng)
+    estimator = SeedAttitudeEstimator(SeedAttitudeConfig(mag_calibration=_calibration(rng)))
+    kept = []
+    for k in range(accel.shape[0]):
+        sample = None if 1500 <= k < 1600 else mag[k]
+        if k == 1800:
+            estimator.reset()
+        estimate = estimator.update(accel[k], gyro[k], sample, DT_S, DECLINATION_RAD)
+        if k % 97 == 0:
+            kept.append(
+                (estimate, estimate.gyro_bias_rad_s.copy(), estimate.angle_variances_rad2.copy())
+            )
+    for estimate, biases, variances in kept:
+        np.testing.assert_array_equal(estimate.gyro_bias_rad_s, biases)
+        np.testing.assert_array_equal(estimate.angle_variances_rad2, variances)
