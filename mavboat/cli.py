@@ -64,6 +64,8 @@ def build_parser() -> argparse.ArgumentParser:
     sitl.add_argument("--state-dir", type=Path, default=Path("state"), help="where parameters and missions persist")
     sitl.add_argument("--sysid", type=int, default=1, help="MAVLink system id (1-255)")
     sitl.add_argument("--seed", type=int, default=None, help="random seed (overrides the scenario's)")
+    sitl.add_argument("--log-dir", type=Path, default=None,
+                      help="where each run's log folder goes (default: STATE_DIR/logs)")
 
     params = sub.add_parser("params", help="show, load or save the persisted parameters (boat not running)")
     params.add_argument("action", choices=("show", "load", "save"))
@@ -72,7 +74,73 @@ def build_parser() -> argparse.ArgumentParser:
     params.add_argument("--format", choices=("parm", "qgc"), default=None,
                         help="file format for save (default: qgc for *.params, else parm)")
     params.add_argument("--sysid", type=int, default=1, help="vehicle id written in a QGC file")
+    _add_log_commands(sub)
     return parser
+
+
+# ---------------------------------------------------------------- run logs (issue 5)
+_LOG_HELP = "a .tlog, a .statelog, a run folder, or a folder of runs (its newest; a state dir works too)"
+
+
+def _add_log_commands(sub) -> None:
+    """The ``plot`` and ``replay`` sub-commands."""
+    plot = sub.add_parser("plot", help="draw a run's figures and its summary from its logs")
+    plot.add_argument("log", type=Path, metavar="LOG", help=_LOG_HELP)
+    plot.add_argument("-o", "--output", type=Path, default=None, metavar="DIR",
+                      help="folder for the PNG figures and summary (default: RUN/plots)")
+    replay = sub.add_parser("replay", help="feed a run's recorded sensor data through the estimators again")
+    replay.add_argument("log", type=Path, metavar="LOG", help=_LOG_HELP)
+    replay.add_argument("-o", "--output", type=Path, default=None, metavar="DIR",
+                        help="folder for the replayed state log (default: RUN/replay)")
+    replay.add_argument("--param", action="append", default=[], metavar="NAME=VALUE",
+                        help="a parameter to replay with instead of the logged one (repeatable)")
+
+
+def run_plot(args: argparse.Namespace) -> int:
+    """The ``plot`` sub-command: figures and summary; the summary also on stdout."""
+    from mavboat.logs.progress import ProgressBar
+    from mavboat.plot import plot_log
+
+    progress = ProgressBar("reading")
+    try:
+        result = _read_log(lambda: plot_log(args.log, args.output, progress))
+    finally:
+        progress.finish()
+    print(result.text, end="")
+    print(f"\nfigures: {', '.join(str(p) for p in result.figures.values())}")
+    print(f"summary: {result.summary_html}")
+    return 0
+
+
+def run_replay(args: argparse.Namespace) -> int:
+    """The ``replay`` sub-command: the replay's comparison on stdout."""
+    from mavboat.logs.progress import ProgressBar
+    from mavboat.replay import ReplayError, parse_param_override, replay_log, replay_report
+
+    try:
+        overrides = dict(parse_param_override(text) for text in args.param)
+    except ReplayError as exc:
+        raise UsageError(str(exc)) from None
+    progress = ProgressBar("replaying")
+    try:
+        result = _read_log(lambda: replay_log(args.log, args.output, overrides, progress))
+    except ReplayError as exc:
+        raise UsageError(str(exc)) from None
+    finally:
+        progress.finish()
+    print(replay_report(result), end="")
+    return 0
+
+
+def _read_log(action):
+    """Run ``action``; a missing or unreadable log becomes a UsageError naming it."""
+    from mavboat.logs.run_folder import LogNotFoundError
+    from mavboat.logs.state_log import StateLogError
+
+    try:
+        return action()
+    except (LogNotFoundError, StateLogError) as exc:
+        raise UsageError(str(exc)) from None
 
 
 def sitl_options(args: argparse.Namespace) -> SitlOptions:
@@ -88,7 +156,7 @@ def sitl_options(args: argparse.Namespace) -> SitlOptions:
     return SitlOptions(
         home=home, speedup=args.speedup, scenario=args.scenario,
         outputs=tuple(args.out) if args.out else DEFAULT_OUTPUTS, truth=args.truth,
-        state_dir=args.state_dir, sysid=args.sysid, seed=args.seed,
+        state_dir=args.state_dir, sysid=args.sysid, seed=args.seed, log_dir=args.log_dir,
     )
 
 
@@ -117,6 +185,10 @@ def main(argv: list[str] | None = None) -> int:
             return run_sitl(sitl_options(args))
         if args.command == "params":
             return run_params(args)
+        if args.command == "plot":
+            return run_plot(args)
+        if args.command == "replay":
+            return run_replay(args)
     except UsageError as exc:
         print(f"mavboat: error: {exc}", file=sys.stderr)
         return 2

@@ -10,7 +10,6 @@ from __future__ import annotations
 import math
 from datetime import datetime, timezone
 
-import numpy as np
 
 from estimators.declination import decimal_year, declination_rad
 from estimators.seed_attitude import SeedAttitudeEstimator
@@ -43,7 +42,7 @@ class StateEstimator:
         self._estimate = None
         self._gps: GpsFix | None = None
         self._wmm_declination_rad: float | None = None
-        self._mag_offset_t = np.zeros(3)
+        self._mag_offset_t = (0.0, 0.0, 0.0)
         params.on_change(self._on_param)
         self._load_offsets()
 
@@ -69,7 +68,9 @@ class StateEstimator:
             if not 0.0 < dt <= _MAX_IMU_DT_S:
                 dt = _NOMINAL_IMU_DT_S
         self._last_imu_time_s = sample.time_s
-        mag = sample.mag_t + self._mag_offset_t
+        offset = self._mag_offset_t
+        mag_x, mag_y, mag_z = sample.mag_t
+        mag = (mag_x + offset[0], mag_y + offset[1], mag_z + offset[2])
         self._estimate = self._attitude.update(sample.accel_m_s2, sample.gyro_rad_s, mag, dt, self.declination_rad)
 
     def on_gps(self, fix: GpsFix) -> None:
@@ -102,9 +103,7 @@ class StateEstimator:
         )
 
     def _load_offsets(self) -> None:
-        self._mag_offset_t = np.array(
-            [self._params[f"COMPASS_OFS_{axis}"] for axis in "XYZ"], dtype=float
-        ) * MILLIGAUSS_TO_TESLA
+        self._mag_offset_t = tuple(self._params[f"COMPASS_OFS_{axis}"] * MILLIGAUSS_TO_TESLA for axis in "XYZ")
 
     def _on_param(self, name: str, value: float) -> None:
         if name.startswith("COMPASS_OFS_"):

@@ -15,13 +15,14 @@ import subprocess
 import sys
 import tempfile
 import time
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 
 from mavboat.clock import SimClock
 from mavboat.hal.sitl import HilBackend, HilLink
 from mavboat.link.endpoint import Endpoint, LinkError
 from mavboat.link.router import Router
+from mavboat.logs.sitl_recording import SitlRecording, default_log_root
 from mavboat.vehicle import Vehicle, VehicleConfig
 
 logger = logging.getLogger(__name__)
@@ -48,6 +49,7 @@ class SitlOptions:
     state_dir: Path
     sysid: int
     seed: int | None = None
+    log_dir: Path | None = None
 
 
 def _die_with_parent() -> None:
@@ -118,11 +120,19 @@ def run_sitl(options: SitlOptions) -> int:
             ep.close()
         raise LaunchError(f"HIL link: {exc}") from None
     hil_port = hil.local_port
+    clock = SimClock()
+    try:
+        recording = _start_recording(options, clock)
+    except LaunchError:
+        hil.close()
+        for ep in endpoints:
+            ep.close()
+        raise
     # The simulator's stderr goes to a file, not a pipe: a full pipe would stall it.
     child_stderr = tempfile.TemporaryFile()
     child = subprocess.Popen(
-        sitl_command(options, hil_port), stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL,
-        stderr=child_stderr, preexec_fn=_die_with_parent,
+        sitl_command(replace(options, truth=recording.simulator_truth_url), hil_port), stdin=subprocess.DEVNULL,
+        stdout=subprocess.DEVNULL, stderr=child_stderr, preexec_fn=_die_with_parent,
     )
     stopping = {"signal": None}
 
@@ -136,11 +146,12 @@ def run_sitl(options: SitlOptions) -> int:
             if stopping["signal"] is not None:
                 return 0
             raise LaunchError(_child_error(child, child_stderr))
-        clock, backend = SimClock(), HilBackend(hil)
+        backend = HilBackend(recording.tap(hil))
         config = VehicleConfig(sysid=options.sysid, state_dir=options.state_dir)
-        vehicle = Vehicle(config, clock, backend, Router(endpoints, options.sysid, 1))
+        vehicle = _recorded_vehicle(config, clock, backend, endpoints, options.sysid, recording)
         print(f"mavboat: boat {options.sysid} sailing in SITL; ground stations on "
-              + ", ".join(options.outputs) + "; Ctrl-C stops", file=sys.stderr, flush=True)
+              + ", ".join(options.outputs) + f"; logs in {recording.folder}; Ctrl-C stops",
+              file=sys.stderr, flush=True)
         stop = lambda: stopping["signal"] is not None or child.poll() is not None  # noqa: E731
         vehicle.run(stop)
         while vehicle.reboot_requested and not stop():
@@ -148,7 +159,7 @@ def run_sitl(options: SitlOptions) -> int:
             # on the same links; the simulated boat stays on the water meanwhile.
             vehicle.release()
             logger.info("rebooting")
-            vehicle = Vehicle(config, clock, backend, Router(endpoints, options.sysid, 1))
+            vehicle = _recorded_vehicle(config, clock, backend, endpoints, options.sysid, recording)
             vehicle.run(stop)
         if stopping["signal"] is None and child.poll() is not None:
             print(f"mavboat: simulator stopped: {_child_error(child, child_stderr)}", file=sys.stderr)
@@ -162,9 +173,38 @@ def run_sitl(options: SitlOptions) -> int:
             hil.close()
             for ep in endpoints:
                 ep.close()
+        recording.close()
         child_stderr.close()
         for sig, handler in previous.items():
             signal.signal(sig, handler)
+
+
+# ---------------------------------------------------------------- run logs (issue 5)
+def _start_recording(options: SitlOptions, clock: SimClock) -> SitlRecording:
+    """The run folder, tlog and state log of this run, and the truth socket the simulator sends to."""
+    root = options.log_dir if options.log_dir is not None else default_log_root(options.state_dir)
+    recorded_options = {
+        "home": options.home, "speedup": options.speedup, "scenario": str(options.scenario) if options.scenario else None,
+        "outputs": list(options.outputs), "truth": options.truth, "state_dir": str(options.state_dir),
+        "sysid": options.sysid, "seed": options.seed,
+    }
+    try:
+        return SitlRecording(root, clock, options.sysid, options.truth, recorded_options)
+    except LinkError as exc:
+        raise LaunchError(str(exc)) from None
+    except OSError as exc:
+        flag = "--log-dir" if options.log_dir is not None else "--state-dir"
+        raise LaunchError(f"{flag} {root}: cannot write the run logs: {exc.strerror or exc}") from None
+
+
+def _recorded_vehicle(config: VehicleConfig, clock: SimClock, backend: HilBackend, endpoints: list[Endpoint],
+                      sysid: int, recording: SitlRecording) -> Vehicle:
+    """A vehicle on a new router, both recorded from their first message."""
+    router = Router(endpoints, sysid, 1)
+    recording.attach_router(router)
+    vehicle = Vehicle(config, clock, backend, router)
+    recording.attach(vehicle)
+    return vehicle
 
 
 def _wait_first_sample(hil: Endpoint, child: subprocess.Popen, stopped) -> bool:

@@ -38,7 +38,7 @@ logger = logging.getLogger(__name__)
 GRAVITY_M_S2 = 9.80665
 _IMU_TYPES = ("HIL_SENSOR", "SCALED_IMU", "SCALED_IMU2", "RAW_IMU")
 _GPS_TYPES = ("HIL_GPS", "GPS_RAW_INT")
-_READ_TYPES = _IMU_TYPES + _GPS_TYPES + ("HIL_STATE_QUATERNION", "PARAM_VALUE")
+_READ_TYPES = _IMU_TYPES + _GPS_TYPES + ("HIL_STATE_QUATERNION", "ATTITUDE")
 REPLAY_COLUMNS = (TIME_COLUMNS[0],) + NAV_COLUMNS + ATTITUDE_COLUMNS + GPS_COLUMNS + TRUTH_COLUMNS
 """What a replay writes: time, the estimate, the GPS and the truth (a subset of the state log's)."""
 _NO_TRUTH = (math.nan,) * len(TRUTH_COLUMNS)
@@ -152,6 +152,7 @@ def replay_run(files: RunFiles, output: Path, overrides: dict[str, float] | None
     gps: GpsFix | None = None
     truth: TruthSample | None = None
     imu_count = gps_count = 0
+    attitude_rows: list[tuple[float, float, float]] = []  # (vehicle time, log time, yaw) of ATTITUDE
     try:
         for path in files.tlogs:
             for record in iter_tlog(path, _READ_TYPES, problems, progress):
@@ -163,6 +164,8 @@ def replay_run(files: RunFiles, output: Path, overrides: dict[str, float] | None
                 log_time_s = record.unix_time_s - first_unix_s
                 if kind == "HIL_STATE_QUATERNION":
                     truth = truth_from_hil_state(msg)
+                elif kind == "ATTITUDE":
+                    attitude_rows.append((msg.time_boot_ms * 1e-3, log_time_s, msg.yaw))
                 elif kind in _GPS_TYPES:
                     if source == "HIL_SENSOR" and kind != "HIL_GPS":
                         continue
@@ -196,7 +199,10 @@ def replay_run(files: RunFiles, output: Path, overrides: dict[str, float] | None
     replayed_log = read_state_log(writer.path)
     replayed = run_from_state_log(replayed_log, f"{files.name} (replayed)")
     recorded = load_run_files(files)
-    difference = _heading_difference(replayed, recorded)
+    replayed_heading = Series(replayed_log.column("time_s"), replayed_log.column("est_yaw_rad"))
+    recorded_heading = _recorded_heading(files, source, attitude_rows)
+    difference = wrap_angle_rad(resample(replayed_heading, recorded_heading.time_s, angular=True)
+                                - recorded_heading.values)
     return ReplayResult(
         sensor_source=source, imu_samples=imu_count, gps_fixes=gps_count, parameters=dict(overrides or {}),
         output=writer.path, replayed=replayed, recorded=recorded,
@@ -205,24 +211,19 @@ def replay_run(files: RunFiles, output: Path, overrides: dict[str, float] | None
     )
 
 
-def _heading_difference(replayed: RunData, recorded: RunData) -> np.ndarray:
-    """Replayed minus recorded heading at the recorded instants (both on the log's own clock)."""
-    if replayed.heading_estimated is None or recorded.heading_estimated is None:
-        return np.empty(0)
-    shift = _clock_shift(replayed, recorded)
-    recorded_heading = recorded.heading_estimated.finite()
-    at = recorded_heading.time_s + shift
-    replayed_heading = resample(replayed.heading_estimated, at, angular=True)
-    return wrap_angle_rad(replayed_heading - recorded_heading.values)
+def _recorded_heading(files: RunFiles, source: str, attitude_rows: list[tuple[float, float, float]]) -> Series:
+    """The heading the boat estimated at the time, on the replay's clock.
 
-
-def _clock_shift(replayed: RunData, recorded: RunData) -> float:
-    """Offset from the recorded run's time axis to the replay's (their logs start at different records)."""
-    if replayed.heading_true is not None and recorded.heading_true is not None:
-        replayed_truth, recorded_truth = replayed.heading_true.finite(), recorded.heading_true.finite()
-        if len(replayed_truth) and len(recorded_truth):
-            return float(replayed_truth.time_s[0] - recorded_truth.time_s[0])
-    return 0.0
+    HIL_SENSOR replays run on vehicle time: the state log's rows (50 Hz) when there is one,
+    else ATTITUDE's time_boot_ms. Other sources run on the log's clock, as ATTITUDE is logged.
+    """
+    if source == "HIL_SENSOR" and files.state_logs:
+        log = read_state_log(files.state_logs)
+        return Series(log.column("time_s"), log.column("est_yaw_rad")).finite()
+    rows = np.array(attitude_rows, dtype=np.float64).reshape(-1, 3)
+    time_s = rows[:, 0] if source == "HIL_SENSOR" else rows[:, 1]
+    order = np.argsort(time_s, kind="stable")
+    return Series(time_s[order], rows[order, 2])
 
 
 def replay_log(path: Path, output: Path | None = None, overrides: dict[str, float] | None = None,
@@ -236,7 +237,10 @@ def replay_report(result: ReplayResult) -> str:
     """The replay's findings as text: the estimator figures of merit, replayed against recorded."""
 
     def degrees(value_rad: float) -> str:
-        return f"{math.degrees(value_rad):.3f} deg" if math.isfinite(value_rad) else "n/a"
+        if not math.isfinite(value_rad):
+            return "n/a"
+        value = math.degrees(value_rad)
+        return f"{value:.3f} deg" if value == 0.0 or abs(value) >= 1e-3 else f"{value:.1e} deg"
 
     def metres(value_m: float) -> str:
         return f"{value_m:.2f} m" if math.isfinite(value_m) else "n/a"

@@ -7,17 +7,20 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 
-import numpy as np
+import math
 
 
-@dataclass(frozen=True)
+Vector3 = tuple[float, float, float]
+
+
+@dataclass(frozen=True, slots=True)
 class ImuSample:
     """One IMU reading: specific force (m/s^2), body rates (rad/s), magnetic field (tesla)."""
 
     time_s: float
-    accel_m_s2: np.ndarray
-    gyro_rad_s: np.ndarray
-    mag_t: np.ndarray
+    accel_m_s2: Vector3
+    gyro_rad_s: Vector3
+    mag_t: Vector3
     pressure_pa: float = 101325.0
     temperature_c: float = 20.0
 
@@ -42,11 +45,11 @@ class GpsFix:
 
     @property
     def ground_speed_m_s(self) -> float:
-        return float(np.hypot(self.vel_ned_m_s[0], self.vel_ned_m_s[1]))
+        return math.hypot(self.vel_ned_m_s[0], self.vel_ned_m_s[1])
 
     @property
     def course_rad(self) -> float:
-        return float(np.arctan2(self.vel_ned_m_s[1], self.vel_ned_m_s[0]))
+        return math.atan2(self.vel_ned_m_s[1], self.vel_ned_m_s[0])
 
 
 @dataclass(frozen=True)
@@ -87,7 +90,7 @@ class NavState:
 
     @property
     def ground_speed_m_s(self) -> float:
-        return float(np.hypot(self.vel_ned_m_s[0], self.vel_ned_m_s[1]))
+        return math.hypot(self.vel_ned_m_s[0], self.vel_ned_m_s[1])
 
 
 @dataclass(frozen=True)

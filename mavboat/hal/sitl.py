@@ -13,8 +13,6 @@ import logging
 import math
 import socket
 
-import numpy as np
-
 from mavboat.mavlink import mavlink
 from mavboat.state import ActuatorCommand, BatteryState, GpsFix, ImuSample, RcInput
 from mavboat.hal.base import SensorEvent
@@ -33,9 +31,9 @@ def imu_from_hil(msg: mavlink.MAVLink_message) -> ImuSample:
     """HIL_SENSOR (m/s^2, rad/s, gauss, hPa) as an ImuSample in SI."""
     return ImuSample(
         time_s=msg.time_usec * 1e-6,
-        accel_m_s2=np.array((msg.xacc, msg.yacc, msg.zacc), dtype=float),
-        gyro_rad_s=np.array((msg.xgyro, msg.ygyro, msg.zgyro), dtype=float),
-        mag_t=np.array((msg.xmag, msg.ymag, msg.zmag), dtype=float) * GAUSS_TO_TESLA,
+        accel_m_s2=(msg.xacc, msg.yacc, msg.zacc),
+        gyro_rad_s=(msg.xgyro, msg.ygyro, msg.zgyro),
+        mag_t=(msg.xmag * GAUSS_TO_TESLA, msg.ymag * GAUSS_TO_TESLA, msg.zmag * GAUSS_TO_TESLA),
         pressure_pa=msg.abs_pressure * HPA_TO_PA,
         temperature_c=msg.temperature,
     )
