@@ -10,7 +10,6 @@ from __future__ import annotations
 import math
 from datetime import datetime, timezone
 
-
 from estimators.declination import decimal_year, declination_rad
 from estimators.seed_attitude import SeedAttitudeEstimator
 from mavboat.params import ParamRegistry, ParamSpec, ParamType

@@ -76,23 +76,25 @@ def _break_gaps(time_s: np.ndarray, values: np.ndarray) -> tuple[np.ndarray, np.
     return np.insert(time_s, gaps, time_s[gaps - 1]), np.insert(values, gaps, math.nan)
 
 
-def _line(ax: "Axes", series: Series | None, label: str, colour: str, scale: float = 1.0, **style) -> bool:
+def _line(ax: "Axes", series: Series | None, label: str, colour: str, scale: float = 1.0, compass: bool = False,
+          **style) -> bool:
+    """Draw ``series`` (thinned, broken at gaps); ``compass`` draws radians as 0..360 degrees."""
     if series is None or not np.any(np.isfinite(series.values)):
         return False
-    t, v = _break_gaps(*_thin(series.time_s, series.values))
+    t, v = _thin(series.time_s, series.values)
+    if compass:
+        v = _compass_deg(v)
+    t, v = _break_gaps(t, v)
     ax.plot(t, v * scale, label=label, color=colour, linewidth=style.pop("linewidth", 1.0), **style)
     return True
 
 
-def _compass_deg(series: Series | None) -> Series | None:
-    """Heading as compass degrees 0..360, broken (NaN) where it wraps so no line crosses the plot."""
-    if series is None:
-        return None
-    degrees = np.degrees(np.mod(series.values, 2.0 * math.pi))
+def _compass_deg(heading_rad: np.ndarray) -> np.ndarray:
+    """Heading as compass degrees 0..360, NaN where it wraps so that no line crosses the plot."""
+    degrees = np.degrees(np.mod(heading_rad, 2.0 * math.pi))
     jumps = np.flatnonzero(np.abs(np.diff(degrees)) > 180.0) + 1
-    degrees = degrees.copy()
     degrees[jumps] = math.nan
-    return Series(series.time_s, degrees)
+    return degrees
 
 
 def _shade_off_leg(ax: "Axes", run: RunData) -> None:
@@ -123,9 +125,9 @@ def heading_figure(run: RunData, path: Path) -> Path | None:
     figure, (top, bottom) = _figure(2, f"Heading: {run.name}")
     for ax in (top, bottom):
         _shade_off_leg(ax, run)
-    _line(top, _compass_deg(run.heading_desired), "desired", _COLOURS["desired"])
-    _line(top, _compass_deg(run.heading_estimated), "estimated", _COLOURS["estimated"])
-    _line(top, _compass_deg(run.heading_true), "true", _COLOURS["true"], linewidth=0.8, linestyle="--")
+    _line(top, run.heading_desired, "desired", _COLOURS["desired"], compass=True)
+    _line(top, run.heading_estimated, "estimated", _COLOURS["estimated"], compass=True)
+    _line(top, run.heading_true, "true", _COLOURS["true"], compass=True, linewidth=0.8, linestyle="--")
     top.set_ylabel("heading (deg from north)")
     top.set_ylim(0.0, 360.0)
     top.set_yticks(range(0, 361, 45))
