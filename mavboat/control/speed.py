@@ -18,7 +18,8 @@ from mavboat.params import ParamRegistry, ParamSpec, ParamType
 
 PARAMS = (
     ParamSpec("CRUISE_SPEED", ParamType.REAL32, 1.67, 0.1, 5.0, "m/s", "Speed reached at CRUISE_THROTTLE (feed-forward)"),
-    ParamSpec("CRUISE_THROTTLE", ParamType.REAL32, 35.0, 1.0, 100.0, "%", "Throttle that gives CRUISE_SPEED"),
+    # 59 % gives 1.67 m/s in flat water on the simulated catamaran (python -m sitl.identify).
+    ParamSpec("CRUISE_THROTTLE", ParamType.REAL32, 59.0, 1.0, 100.0, "%", "Throttle that gives CRUISE_SPEED"),
     ParamSpec("SPEED_P", ParamType.REAL32, 0.2, 0.0, 5.0, "1/(m/s)", "Speed error to throttle gain"),
     ParamSpec("SPEED_I", ParamType.REAL32, 0.2, 0.0, 5.0, "1/m", "Speed error integral gain"),
     ParamSpec("SPEED_IMAX", ParamType.REAL32, 30.0, 0.0, 100.0, "%", "Limit of the speed integral term"),
