@@ -151,9 +151,7 @@ class MissionService:
 
     # -------------------------------------------------------------- upload
     def _on_count(self, ep: Endpoint, msg) -> None:
-        if not self._router.is_for_us(msg):
-            return
-        mission_type = self._mission_type(ep, msg)
+        mission_type = self._addressed(ep, msg)
         if mission_type is None:
             return
         partner = (msg.get_srcSystem(), msg.get_srcComponent())
@@ -176,10 +174,8 @@ class MissionService:
         self._request_next(self._upload)
 
     def _on_item(self, ep: Endpoint, msg) -> None:
-        if not self._router.is_for_us(msg):
-            return
-        if self._router.is_for_us(msg) and getattr(msg, "current", 0) == 2:
-            return  # a guided "go here" item is for the GUIDED mode, not for the mission list
+        if not self._router.is_for_us(msg) or getattr(msg, "current", 0) == 2:
+            return  # current = 2 is a guided "go here" item, for GUIDED, not for the lists
         upload = self._upload
         partner = (msg.get_srcSystem(), msg.get_srcComponent())
         mission_type = MissionType(msg.mission_type) if msg.mission_type in (0, 1, 2) else None
@@ -247,18 +243,14 @@ class MissionService:
 
     # -------------------------------------------------------------- download, clear, ack
     def _on_request_list(self, ep: Endpoint, msg) -> None:
-        if not self._router.is_for_us(msg):
-            return
-        mission_type = self._mission_type(ep, msg)
+        mission_type = self._addressed(ep, msg)
         if mission_type is None:
             return
         self._router.send(ep, mavlink.MAVLink_mission_count_message(
             msg.get_srcSystem(), msg.get_srcComponent(), self.download_count(mission_type), mission_type))
 
     def _on_request(self, ep: Endpoint, msg) -> None:
-        if not self._router.is_for_us(msg):
-            return
-        mission_type = self._mission_type(ep, msg)
+        mission_type = self._addressed(ep, msg)
         if mission_type is None:
             return
         partner = (msg.get_srcSystem(), msg.get_srcComponent())
@@ -269,9 +261,7 @@ class MissionService:
         self._router.send(ep, self._item_message(item, partner, legacy=msg.get_type() == "MISSION_REQUEST"))
 
     def _on_clear_all(self, ep: Endpoint, msg) -> None:
-        if not self._router.is_for_us(msg):
-            return
-        mission_type = self._mission_type(ep, msg)
+        mission_type = self._addressed(ep, msg)
         if mission_type is None:
             return
         if self._upload is not None and self._upload.mission_type == mission_type:
@@ -288,7 +278,10 @@ class MissionService:
             self._warn("mission upload cancelled by the ground station")
 
     # -------------------------------------------------------------- helpers
-    def _mission_type(self, ep: Endpoint, msg) -> MissionType | None:
+    def _addressed(self, ep: Endpoint, msg) -> MissionType | None:
+        """The list a message addressed to us is about; None (answered UNSUPPORTED) for an unknown one."""
+        if not self._router.is_for_us(msg):
+            return None
         value = getattr(msg, "mission_type", 0)
         if value in (0, 1, 2):
             return MissionType(value)
