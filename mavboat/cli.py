@@ -1,7 +1,8 @@
 """The ``mavboat`` command line.
 
-``mavboat sitl`` starts the simulated boat for a ground station. Every problem with
-the options is one line naming it and exit status 2, never a traceback.
+``mavboat sitl`` starts the simulated boat for a ground station; ``mavboat plot`` and
+``mavboat replay`` read a run's logs back. Every problem with the options is one line
+naming it and exit status 2, never a traceback.
 """
 
 from __future__ import annotations
@@ -107,7 +108,8 @@ def run_plot(args: argparse.Namespace) -> int:
     finally:
         progress.finish()
     print(result.text, end="")
-    print(f"\nfigures: {', '.join(str(p) for p in result.figures.values())}")
+    drawn = ", ".join(str(p) for p in result.figures.values()) or "none (the log holds nothing to draw)"
+    print(f"\nfigures: {drawn}")
     print(f"summary: {result.summary_html}")
     return 0
 

@@ -1,7 +1,8 @@
 """``mavboat sitl``: the simulator process and the vehicle, started together and stopped together.
 
 The simulator runs as a child process (``python -m sitl``) that dies with its parent;
-the vehicle runs here, listening on a loopback HIL port chosen by the system.
+the vehicle runs here, listening on a loopback HIL port chosen by the system. The run is
+recorded (``mavboat.logs``) in a folder of its own under ``--log-dir`` or STATE_DIR/logs.
 """
 
 from __future__ import annotations
@@ -184,9 +185,9 @@ def _start_recording(options: SitlOptions, clock: SimClock) -> SitlRecording:
     """The run folder, tlog and state log of this run, and the truth socket the simulator sends to."""
     root = options.log_dir if options.log_dir is not None else default_log_root(options.state_dir)
     recorded_options = {
-        "home": options.home, "speedup": options.speedup, "scenario": str(options.scenario) if options.scenario else None,
-        "outputs": list(options.outputs), "truth": options.truth, "state_dir": str(options.state_dir),
-        "sysid": options.sysid, "seed": options.seed,
+        "home": options.home, "speedup": options.speedup,
+        "scenario": str(options.scenario) if options.scenario else None, "outputs": list(options.outputs),
+        "truth": options.truth, "state_dir": str(options.state_dir), "sysid": options.sysid, "seed": options.seed,
     }
     try:
         return SitlRecording(root, clock, options.sysid, options.truth, recorded_options)

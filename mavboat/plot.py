@@ -188,7 +188,8 @@ def track_figure(run: RunData, path: Path) -> Path | None:
         if key in drawn_legs or not all(math.isfinite(v) for p in key for v in (p.lat_deg, p.lon_deg)):
             continue
         drawn_legs.add(key)
-        x, y = to_map(np.array([leg.origin.lat_deg, leg.target.lat_deg]), np.array([leg.origin.lon_deg, leg.target.lon_deg]))
+        x, y = to_map(np.array([leg.origin.lat_deg, leg.target.lat_deg]),
+                      np.array([leg.origin.lon_deg, leg.target.lon_deg]))
         ax.plot(x, y, color="0.55", linestyle="--", linewidth=0.8, zorder=1,
                 label="legs" if len(drawn_legs) == 1 else None)
     for index, waypoint in enumerate(run.waypoints):

@@ -72,11 +72,12 @@ class ReplayResult:
 
 def imu_from_scaled(msg, time_s: float) -> ImuSample:
     """SCALED_IMU / SCALED_IMU2 / ArduPilot's RAW_IMU (mG, mrad/s, mGauss) as an ImuSample in SI."""
+    accel_scale = GRAVITY_M_S2 / 1000.0
     return ImuSample(
         time_s=time_s,
-        accel_m_s2=np.array((msg.xacc, msg.yacc, msg.zacc), dtype=float) * (GRAVITY_M_S2 / 1000.0),
-        gyro_rad_s=np.array((msg.xgyro, msg.ygyro, msg.zgyro), dtype=float) * 1e-3,
-        mag_t=np.array((msg.xmag, msg.ymag, msg.zmag), dtype=float) * MILLIGAUSS_TO_TESLA,
+        accel_m_s2=(msg.xacc * accel_scale, msg.yacc * accel_scale, msg.zacc * accel_scale),
+        gyro_rad_s=(msg.xgyro * 1e-3, msg.ygyro * 1e-3, msg.zgyro * 1e-3),
+        mag_t=(msg.xmag * MILLIGAUSS_TO_TESLA, msg.ymag * MILLIGAUSS_TO_TESLA, msg.zmag * MILLIGAUSS_TO_TESLA),
     )
 
 
@@ -85,7 +86,7 @@ def gps_from_raw(msg, time_s: float) -> GpsFix:
     speed = msg.vel * 0.01 if msg.vel != 65535 else 0.0
     course = math.radians(msg.cog * 0.01) if msg.cog != 65535 else 0.0
     return GpsFix(
-        time_s=time_s, lat_deg=msg.lat * 1e-7, lon_deg=msg.lon * 1e-7, alt_m=msg.alt * 1e-3,
+        time_s=time_s, lat_deg=msg.lat / 1e7, lon_deg=msg.lon / 1e7, alt_m=msg.alt * 1e-3,
         vel_ned_m_s=(speed * math.cos(course), speed * math.sin(course), 0.0), fix_type=msg.fix_type,
         satellites=msg.satellites_visible, eph_m=msg.eph * 0.01 if msg.eph != 65535 else math.inf,
         epv_m=msg.epv * 0.01 if msg.epv != 65535 else math.inf,

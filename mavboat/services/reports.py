@@ -84,7 +84,7 @@ def register_reports(telemetry: Telemetry, vehicle: "Vehicle") -> None:
     """Give ``telemetry`` a builder for every message the boat reports."""
 
     def boot_ms() -> int:
-        return int(vehicle.clock.now_s() * 1000) & 0xFFFFFFFF
+        return round(vehicle.clock.now_s() * 1000) & 0xFFFFFFFF
 
     def heartbeat():
         return vehicle.heartbeat_message()
@@ -125,7 +125,7 @@ def register_reports(telemetry: Telemetry, vehicle: "Vehicle") -> None:
         gps = vehicle.gps
         if gps is None:
             return mavlink.MAVLink_gps_raw_int_message(
-                int(vehicle.clock.now_s() * 1e6), mavlink.GPS_FIX_TYPE_NO_GPS, 0, 0, 0,
+                round(vehicle.clock.now_s() * 1e6), mavlink.GPS_FIX_TYPE_NO_GPS, 0, 0, 0,
                 _UINT16_MAX, _UINT16_MAX, _UINT16_MAX, _UINT16_MAX, 0,
             )
         speed = gps.ground_speed_m_s
@@ -166,7 +166,7 @@ def register_reports(telemetry: Telemetry, vehicle: "Vehicle") -> None:
 
     def servo_output_raw():
         pwm = servo_pwm(vehicle.actuators)
-        return mavlink.MAVLink_servo_output_raw_message(int(vehicle.clock.now_s() * 1e6) & 0xFFFFFFFF, 0, *pwm)
+        return mavlink.MAVLink_servo_output_raw_message(round(vehicle.clock.now_s() * 1e6) & 0xFFFFFFFF, 0, *pwm)
 
     def rc_channels():
         rc = vehicle.pilot.rc
@@ -184,7 +184,7 @@ def register_reports(telemetry: Telemetry, vehicle: "Vehicle") -> None:
             return None
         return mavlink.MAVLink_home_position_message(
             int(round(home.lat_deg * 1e7)), int(round(home.lon_deg * 1e7)), int(round(home.alt_m * 1000)),
-            0.0, 0.0, 0.0, [1.0, 0.0, 0.0, 0.0], 0.0, 0.0, 0.0, int(vehicle.clock.now_s() * 1e6),
+            0.0, 0.0, 0.0, [1.0, 0.0, 0.0, 0.0], 0.0, 0.0, 0.0, round(vehicle.clock.now_s() * 1e6),
         )
 
     def autopilot_version():

@@ -1,0 +1,94 @@
+"""Everything one run records: the tlog, the state log at the control rate, and SITL truth.
+
+``RunRecorder.attach`` hooks a vehicle (again after a reboot: the vehicle is rebuilt, the
+recording goes on). The recorder is called after every control step; it must cost little
+and must never raise into the loop: a failure is logged once and recording stops.
+"""
+
+from __future__ import annotations
+
+import logging
+from dataclasses import dataclass
+from pathlib import Path
+from typing import TYPE_CHECKING, Any, Callable
+
+from mavboat.link.router import Router
+from mavboat.logs.segments import SegmentedFile
+from mavboat.logs.state_columns import STATE_COLUMNS, state_row
+from mavboat.logs.state_log import StateLogWriter
+from mavboat.logs.tlog import TLOG_STEM, TLOG_SUFFIX, TlogWriter
+from mavboat.logs.truth import TruthSample
+
+if TYPE_CHECKING:
+    from mavboat.vehicle import Vehicle
+
+logger = logging.getLogger(__name__)
+
+MIB = 1024 * 1024
+
+
+@dataclass(frozen=True)
+class LogLimits:
+    """Size bounds: segment size before rotation and total size per log, in bytes."""
+
+    state_segment_bytes: int = 64 * MIB
+    state_total_bytes: int = 1024 * MIB
+    tlog_segment_bytes: int = 256 * MIB
+    tlog_total_bytes: int = 2048 * MIB
+
+
+class RunRecorder:
+    """The tlog and state log of one run in ``folder``.
+
+    Parameters
+    ----------
+    folder : Path
+        The run folder (``mavboat.logs.run_folder.create_run_folder``).
+    unix_time_s : callable
+        Time stamp of the tlog: anchor + vehicle time, seconds since the UNIX epoch.
+    truth : callable or None
+        Returns the newest ground truth (or None) when asked, once per row.
+    meta : dict
+        Written into the state log's schema (what was run, with which options).
+    """
+
+    def __init__(self, folder: Path, unix_time_s: Callable[[], float], truth: Callable[[], TruthSample | None] | None,
+                 meta: dict[str, Any], limits: LogLimits = LogLimits(), sysid: int = 1) -> None:
+        self.folder = folder
+        tlog_files = SegmentedFile(folder, TLOG_STEM, TLOG_SUFFIX, b"",
+                                   limits.tlog_segment_bytes, limits.tlog_total_bytes)
+        self.tlog = TlogWriter(tlog_files, unix_time_s, sysid=sysid)
+        self.state_log = StateLogWriter(folder, STATE_COLUMNS, meta, max_segment_bytes=limits.state_segment_bytes,
+                                        max_total_bytes=limits.state_total_bytes)
+        self._truth = truth
+        self._failed = False
+
+    def attach_router(self, router: Router) -> None:
+        """Log every message in and out of ``router``'s links."""
+        if self.tlog.tap not in router.taps:
+            router.taps.append(self.tlog.tap)
+
+    def attach(self, vehicle: "Vehicle") -> None:
+        """Record ``vehicle``: its router's traffic and a state row after each control step."""
+        self.attach_router(vehicle.router)
+        if self.record not in vehicle.recorders:
+            vehicle.recorders.append(self.record)
+
+    def record(self, vehicle: "Vehicle", now_s: float) -> None:
+        """``Vehicle.recorders`` hook: one state row, and the truth stream drained."""
+        if self._failed:
+            return
+        try:
+            truth = self._truth() if self._truth is not None else None
+            self.state_log.append(state_row(vehicle, now_s, truth))
+        except Exception:
+            self._failed = True
+            logger.exception("state log: recording failed; it stops here (the boat goes on)")
+
+    def close(self) -> None:
+        """Write what is buffered and close both logs."""
+        for writer in (self.state_log, self.tlog):
+            try:
+                writer.close()
+            except OSError as exc:
+                logger.error("closing a log in %s: %s", self.folder, exc)

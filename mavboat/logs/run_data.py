@@ -1,0 +1,491 @@
+"""A run as the analysis sees it: named time series, the legs sailed, and what was missing.
+
+Built from a state log (everything, at the control rate) or from a ``.tlog`` alone (what
+its messages carry: a real boat's, another autopilot's, or a SITL run's with the truth
+stream). Times are seconds from the first record; angles rad, speeds m/s, positions deg.
+A series that the log cannot give is None; a value missing at one instant is NaN.
+
+From a tlog: the vehicle is the first system whose HEARTBEAT is not a ground station's;
+its ATTITUDE, GLOBAL_POSITION_INT, VFR_HUD, NAV_CONTROLLER_OUTPUT (desired heading,
+cross-track), HIL_ACTUATOR_CONTROLS or SERVO_OUTPUT_RAW (rudder on servo 1, throttle on
+servo 3, 1500 us = centre/stop, 500 us = full), BATTERY_STATUS or SYS_STATUS are read.
+Legs come from the mission items in the log (an upload or a download), MISSION_CURRENT,
+HOME_POSITION and the modes (AUTO, RTL) while armed; holds at a waypoint cannot be told
+apart from sailing there, and there is no speed set point. Truth is HIL_STATE_QUATERNION,
+SIM_STATE or SIMSTATE from any system.
+"""
+
+from __future__ import annotations
+
+import math
+from collections import defaultdict
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Sequence
+
+import numpy as np
+
+from mission.geodesy import GeoPoint
+from mavboat.logs.run_folder import RunFiles, find_run_files
+from mavboat.logs.state_log import StateLog, read_state_log
+from mavboat.logs.tlog_reader import ProgressCallback, iter_tlog
+from mavboat.logs.truth import TRUTH_MESSAGE_TYPES, euler_from_quaternion
+from mavboat.mavlink import mavlink
+from mavboat.modes.base import ModeNumber
+
+DEFAULT_WP_RADIUS_M = 2.0
+"""Acceptance radius assumed from a tlog when neither the item nor a WP_RADIUS parameter gives one."""
+_MAX_TLOG_GAP_S = 3.0
+"""A tlog value older than this no longer describes the present (a gap in the telemetry)."""
+_PWM_CENTRE_US = 1500.0
+_PWM_HALF_RANGE_US = 500.0
+_NAV_COMMANDS_WITH_POSITION = {
+    mavlink.MAV_CMD_NAV_WAYPOINT, mavlink.MAV_CMD_NAV_LOITER_UNLIM, mavlink.MAV_CMD_NAV_LOITER_TURNS,
+    mavlink.MAV_CMD_NAV_LOITER_TIME,
+}
+
+
+@dataclass(frozen=True)
+class Series:
+    """Samples of one quantity: ``values[i]`` at ``time_s[i]`` (increasing), NaN where absent."""
+
+    time_s: np.ndarray
+    values: np.ndarray
+
+    def __len__(self) -> int:
+        return len(self.time_s)
+
+    def finite(self) -> "Series":
+        """The samples whose value is a number."""
+        keep = np.isfinite(self.values)
+        return Series(self.time_s[keep], self.values[keep])
+
+
+@dataclass(frozen=True)
+class Track:
+    """Positions over time, degrees."""
+
+    time_s: np.ndarray
+    lat_deg: np.ndarray
+    lon_deg: np.ndarray
+
+    def __len__(self) -> int:
+        return len(self.time_s)
+
+
+@dataclass(frozen=True)
+class LegSpan:
+    """One leg as sailed: followed from ``start_s`` until ``end_s`` (exclusive).
+
+    ``ended`` is True when the run went on after it (the leg was left: reached, skipped or
+    interrupted), False when the log ends on it.
+    """
+
+    seq: int
+    origin: GeoPoint
+    target: GeoPoint
+    acceptance_radius_m: float
+    start_s: float
+    end_s: float
+    ended: bool
+
+
+@dataclass(frozen=True)
+class Waypoint:
+    """A mission point for the map: its item number, where, and its acceptance radius (m)."""
+
+    seq: int
+    position: GeoPoint
+    acceptance_radius_m: float
+
+
+@dataclass(frozen=True)
+class RunData:
+    """Everything the plots and the figures of merit read from one run."""
+
+    name: str
+    source: str
+    duration_s: float
+    heading_desired: Series | None = None
+    heading_estimated: Series | None = None
+    heading_true: Series | None = None
+    heading_variance: Series | None = None
+    roll_estimated: Series | None = None
+    pitch_estimated: Series | None = None
+    roll_true: Series | None = None
+    pitch_true: Series | None = None
+    speed_setpoint: Series | None = None
+    speed_estimated: Series | None = None
+    speed_true: Series | None = None
+    cross_track_reported: Series | None = None
+    track_estimated: Track | None = None
+    track_true: Track | None = None
+    rudder: Series | None = None
+    throttle: Series | None = None
+    steering_terms: dict[str, Series] | None = None
+    speed_terms: dict[str, Series] | None = None
+    voltage: Series | None = None
+    current: Series | None = None
+    tracking: tuple[tuple[float, float], ...] = ()
+    legs: tuple[LegSpan, ...] = ()
+    waypoints: tuple[Waypoint, ...] = ()
+    home: GeoPoint | None = None
+    problems: tuple[str, ...] = ()
+
+    @property
+    def has_truth(self) -> bool:
+        """True when the log carries the simulator's ground truth."""
+        return self.track_true is not None and len(self.track_true) > 0
+
+
+def load_run(path: Path, progress: ProgressCallback | None = None) -> RunData:
+    """The run that ``path`` names (see ``find_run_files``): its state log if it has one, else its tlog.
+
+    Raises
+    ------
+    LogNotFoundError
+        When there is no log there.
+    StateLogError
+        When a state log is not readable at all.
+    """
+    return load_run_files(find_run_files(path), progress)
+
+
+def load_run_files(files: RunFiles, progress: ProgressCallback | None = None) -> RunData:
+    """The run in ``files``: from its state log when it has one, else from its tlog."""
+    if files.state_logs:
+        return run_from_state_log(read_state_log(files.state_logs), files.name)
+    return run_from_tlog(files.tlogs, files.name, progress)
+
+
+# --------------------------------------------------------------------------------------------- state log
+def intervals_from_mask(time_s: np.ndarray, mask: np.ndarray, end_s: float) -> tuple[tuple[float, float], ...]:
+    """Half-open intervals [start, end) where ``mask`` holds, each sample lasting until the next one."""
+    if len(time_s) == 0:
+        return ()
+    padded = np.concatenate(([False], mask.astype(bool), [False]))
+    edges = np.flatnonzero(np.diff(padded.astype(np.int8)))
+    following = np.append(time_s, end_s)
+    return tuple((float(time_s[start]), float(following[stop])) for start, stop in zip(edges[::2], edges[1::2]))
+
+
+def _legs_from_rows(time_s: np.ndarray, log: StateLog, end_s: float) -> tuple[LegSpan, ...]:
+    names = ("leg_seq", "leg_origin_lat_deg", "leg_origin_lon_deg", "leg_target_lat_deg", "leg_target_lon_deg",
+             "leg_radius_m")
+    if len(time_s) == 0 or not all(log.has(name) for name in names):
+        return ()
+    seq = log.rows["leg_seq"].astype(np.int64)
+    keys = np.column_stack([seq] + [log.column(name) for name in names[1:5]])
+    changed = np.ones(len(keys), dtype=bool)
+    changed[1:] = np.any((keys[1:] != keys[:-1]) & ~(np.isnan(keys[1:]) & np.isnan(keys[:-1])), axis=1)
+    starts = np.flatnonzero(changed)
+    stops = np.append(starts[1:], len(keys))
+    radius = log.column("leg_radius_m")
+    following = np.append(time_s, end_s)
+    return tuple(
+        LegSpan(seq=int(seq[start]), origin=GeoPoint(float(keys[start, 1]), float(keys[start, 2])),
+                target=GeoPoint(float(keys[start, 3]), float(keys[start, 4])),
+                acceptance_radius_m=float(radius[start]), start_s=float(time_s[start]),
+                end_s=float(following[stop]), ended=bool(stop < len(keys)))
+        for start, stop in zip(starts, stops) if seq[start] >= 0
+    )
+
+
+def _waypoints_from_legs(legs: Sequence[LegSpan]) -> tuple[Waypoint, ...]:
+    seen: dict[tuple[int, float, float], Waypoint] = {}
+    for leg in legs:
+        key = (leg.seq, leg.target.lat_deg, leg.target.lon_deg)
+        if leg.seq > 0 and key not in seen:
+            seen[key] = Waypoint(leg.seq, leg.target, leg.acceptance_radius_m)
+    return tuple(sorted(seen.values(), key=lambda w: w.seq))
+
+
+def run_from_state_log(log: StateLog, name: str) -> RunData:
+    """A RunData from a state log read back (``read_state_log``); columns it lacks give None."""
+    if len(log.rows) == 0:
+        return RunData(name=name, source="state log", duration_s=0.0, problems=log.problems)
+    t0 = float(log.rows["time_s"][0])
+    t = log.column("time_s") - t0
+    period = float(np.median(np.diff(t))) if len(t) > 1 else 0.02
+    end_s = float(t[-1]) + period
+
+    def column(name: str) -> np.ndarray | None:
+        return log.column(name) if log.has(name) else None
+
+    def series(values: np.ndarray | None) -> Series | None:
+        return None if values is None else Series(t, values)
+
+    def speed(north: np.ndarray | None, east: np.ndarray | None) -> np.ndarray | None:
+        return None if north is None or east is None else np.hypot(north, east)
+
+    guidance_heading = column("guid_heading_rad")
+    tracking = intervals_from_mask(t, np.isfinite(guidance_heading), end_s) if guidance_heading is not None else ()
+    legs = _legs_from_rows(t, log, end_s)
+    home = None
+    home_lat, home_lon = column("home_lat_deg"), column("home_lon_deg")
+    if home_lat is not None and home_lon is not None:
+        known = np.flatnonzero(np.isfinite(home_lat))
+        home = GeoPoint(float(home_lat[known[-1]]), float(home_lon[known[-1]])) if len(known) else None
+    track_estimated = None
+    est_lat, est_lon = column("est_lat_deg"), column("est_lon_deg")
+    if est_lat is not None and est_lon is not None:
+        fixed = np.isfinite(est_lat) & np.isfinite(est_lon)
+        if log.has("est_position_ok"):
+            fixed &= log.rows["est_position_ok"].astype(bool)
+        track_estimated = Track(t[fixed], est_lat[fixed], est_lon[fixed])
+
+    truth = {}
+    truth_time = column("truth_time_s")
+    if truth_time is not None and np.any(np.isfinite(truth_time)):
+        finite = np.flatnonzero(np.isfinite(truth_time))
+        _, first = np.unique(truth_time[finite], return_index=True)
+        rows = finite[np.sort(first)]
+        truth_t = truth_time[rows] - t0
+
+        def truth_series(values: np.ndarray | None) -> Series | None:
+            return None if values is None else Series(truth_t, values[rows])
+
+        truth = dict(
+            heading_true=truth_series(column("truth_yaw_rad")), roll_true=truth_series(column("truth_roll_rad")),
+            pitch_true=truth_series(column("truth_pitch_rad")),
+            speed_true=truth_series(speed(column("truth_vel_north_m_s"), column("truth_vel_east_m_s"))),
+            track_true=Track(truth_t, log.column("truth_lat_deg")[rows], log.column("truth_lon_deg")[rows]),
+        )
+
+    def terms(prefix: str) -> dict[str, Series] | None:
+        found = {term: series(column(f"{prefix}_{term}")) for term in ("p", "i", "d", "ff", "output")}
+        return {term: value for term, value in found.items() if value is not None} or None
+
+    return RunData(
+        name=name, source="state log", duration_s=end_s,
+        heading_desired=series(column("sp_heading_rad")), heading_estimated=series(column("est_yaw_rad")),
+        heading_variance=series(column("est_yaw_var_rad2")),
+        roll_estimated=series(column("est_roll_rad")), pitch_estimated=series(column("est_pitch_rad")),
+        speed_setpoint=series(column("sp_speed_m_s")),
+        speed_estimated=series(speed(column("est_vel_north_m_s"), column("est_vel_east_m_s"))),
+        cross_track_reported=series(column("guid_cross_track_m")), track_estimated=track_estimated,
+        rudder=series(column("out_rudder")), throttle=series(column("out_throttle")),
+        steering_terms=terms("steer_pid"), speed_terms=terms("speed_pid"),
+        voltage=series(column("batt_voltage_v")), current=series(column("batt_current_a")),
+        tracking=tracking, legs=legs, waypoints=_waypoints_from_legs(legs), home=home,
+        problems=log.problems, **truth,
+    )
+
+
+# --------------------------------------------------------------------------------------------- tlog
+_TLOG_TYPES = (
+    "HEARTBEAT", "ATTITUDE", "GLOBAL_POSITION_INT", "VFR_HUD", "NAV_CONTROLLER_OUTPUT", "SERVO_OUTPUT_RAW",
+    "HIL_ACTUATOR_CONTROLS", "BATTERY_STATUS", "SYS_STATUS", "MISSION_ITEM_INT", "MISSION_ITEM", "MISSION_CURRENT",
+    "HOME_POSITION", "PARAM_VALUE",
+) + TRUTH_MESSAGE_TYPES
+
+
+def _extract(msg) -> tuple | None:
+    """The numbers the analysis needs from one tlog message, per type."""
+    kind = msg.get_type()
+    if kind == "HEARTBEAT":
+        return (msg.type, msg.autopilot, msg.base_mode, msg.custom_mode)
+    if kind == "ATTITUDE":
+        return (msg.roll, msg.pitch, msg.yaw)
+    if kind == "GLOBAL_POSITION_INT":
+        return (msg.lat / 1e7, msg.lon / 1e7, msg.vx * 0.01, msg.vy * 0.01)
+    if kind == "VFR_HUD":
+        return (msg.groundspeed,)
+    if kind == "NAV_CONTROLLER_OUTPUT":
+        return (math.radians(msg.nav_bearing), msg.xtrack_error)
+    if kind == "SERVO_OUTPUT_RAW":
+        return (msg.servo1_raw, msg.servo3_raw)
+    if kind == "HIL_ACTUATOR_CONTROLS":
+        return (msg.controls[2], msg.controls[3])
+    if kind == "BATTERY_STATUS":
+        cells = [v for v in msg.voltages if v != 65535]
+        return (sum(cells) * 1e-3 if cells else math.nan,
+                msg.current_battery * 0.01 if msg.current_battery != -1 else math.nan)
+    if kind == "SYS_STATUS":
+        return (msg.voltage_battery * 1e-3 if msg.voltage_battery != 65535 else math.nan,
+                msg.current_battery * 0.01 if msg.current_battery != -1 else math.nan)
+    if kind in ("MISSION_ITEM_INT", "MISSION_ITEM"):
+        if getattr(msg, "mission_type", 0) != mavlink.MAV_MISSION_TYPE_MISSION:
+            return None
+        scale = 1e7 if kind == "MISSION_ITEM_INT" else 1.0
+        return (msg.seq, msg.command, msg.x / scale, msg.y / scale, msg.param2)
+    if kind == "MISSION_CURRENT":
+        return (msg.seq,)
+    if kind == "HOME_POSITION":
+        return (msg.latitude / 1e7, msg.longitude / 1e7)
+    if kind == "PARAM_VALUE":
+        return (msg.param_value,) if msg.param_id.rstrip("\0") == "WP_RADIUS" else None
+    if kind == "HIL_STATE_QUATERNION":
+        roll, pitch, yaw = euler_from_quaternion(*msg.attitude_quaternion)
+        return (msg.lat / 1e7, msg.lon / 1e7, roll, pitch, yaw, msg.vx * 0.01, msg.vy * 0.01)
+    if kind == "SIM_STATE":
+        lat = msg.lat_int / 1e7 if getattr(msg, "lat_int", 0) else msg.lat
+        lon = msg.lon_int / 1e7 if getattr(msg, "lon_int", 0) else msg.lon
+        return (lat, lon, msg.roll, msg.pitch, msg.yaw, msg.vn, msg.ve)
+    if kind == "SIMSTATE":
+        return (msg.lat / 1e7, msg.lng / 1e7, msg.roll, msg.pitch, msg.yaw, math.nan, math.nan)
+    return None
+
+
+def _vehicle_source(heartbeats: dict[tuple[int, int], list]) -> tuple[int, int] | None:
+    """The (sysid, compid) whose first HEARTBEAT came earliest among non-ground-station ones."""
+    candidates = [(rows[0][0], source) for source, rows in heartbeats.items()
+                  if rows and rows[0][1] != mavlink.MAV_TYPE_GCS and rows[0][2] != mavlink.MAV_AUTOPILOT_INVALID]
+    return min(candidates)[1] if candidates else None
+
+
+def _columns(rows: list, count: int) -> list[np.ndarray]:
+    array = np.array(rows, dtype=np.float64).reshape(len(rows), count + 1)
+    return [array[:, i] for i in range(count + 1)]
+
+
+def _step_value(times: np.ndarray, values: np.ndarray, at_s: float) -> float:
+    index = int(np.searchsorted(times, at_s, side="right")) - 1
+    return float(values[index]) if index >= 0 else math.nan
+
+
+def run_from_tlog(paths: Sequence[Path], name: str, progress: ProgressCallback | None = None) -> RunData:
+    """A RunData from a tlog alone (its segments in order)."""
+    problems: list[str] = []
+    by_source: dict[tuple[str, tuple[int, int]], list] = defaultdict(list)
+    truth_rows: dict[str, list] = defaultdict(list)
+    mission: dict[int, tuple] = {}
+    wp_radius = DEFAULT_WP_RADIUS_M
+    t0: float | None = None
+    last_s = 0.0
+    for path in paths:
+        for record in iter_tlog(path, _TLOG_TYPES, problems, progress):
+            msg = record.msg
+            values = _extract(msg)
+            if t0 is None:
+                t0 = record.unix_time_s
+            t = record.unix_time_s - t0
+            last_s = max(last_s, t)
+            if values is None:
+                continue
+            kind = msg.get_type()
+            if kind in TRUTH_MESSAGE_TYPES:
+                truth_rows[kind].append((t, *values))
+            elif kind in ("MISSION_ITEM_INT", "MISSION_ITEM"):
+                mission[int(values[0])] = values
+            elif kind == "PARAM_VALUE":
+                wp_radius = float(values[0])
+            else:
+                by_source[(kind, (msg.get_srcSystem(), msg.get_srcComponent()))].append((t, *values))
+    heartbeats = {source: rows for (kind, source), rows in by_source.items() if kind == "HEARTBEAT"}
+    vehicle = _vehicle_source(heartbeats)
+    if vehicle is None:
+        problems.append("no vehicle HEARTBEAT in the tlog: nothing to analyse")
+        return RunData(name=name, source="tlog", duration_s=last_s, problems=tuple(problems))
+
+    def rows_of(kind: str) -> list:
+        return by_source.get((kind, vehicle), [])
+
+    def series_of(kind: str, count: int, index: int, transform=None) -> Series | None:
+        rows = rows_of(kind)
+        if not rows:
+            return None
+        columns = _columns(rows, count)
+        values = columns[index + 1] if transform is None else transform(columns[index + 1])
+        return Series(columns[0], values)
+
+    data: dict = {}
+    attitude = rows_of("ATTITUDE")
+    if attitude:
+        t, roll, pitch, yaw = _columns(attitude, 3)
+        data.update(heading_estimated=Series(t, yaw), roll_estimated=Series(t, roll), pitch_estimated=Series(t, pitch))
+    position = rows_of("GLOBAL_POSITION_INT")
+    if position:
+        t, lat, lon, _, _ = _columns(position, 4)
+        data["track_estimated"] = Track(t, lat, lon)
+    data["speed_estimated"] = series_of("VFR_HUD", 1, 0)
+    navigation = rows_of("NAV_CONTROLLER_OUTPUT")
+    if navigation:
+        t, bearing, xtrack = _columns(navigation, 2)
+        data.update(heading_desired=Series(t, np.angle(np.exp(1j * bearing))), cross_track_reported=Series(t, xtrack))
+    if rows_of("HIL_ACTUATOR_CONTROLS"):
+        data["rudder"] = series_of("HIL_ACTUATOR_CONTROLS", 2, 0)
+        data["throttle"] = series_of("HIL_ACTUATOR_CONTROLS", 2, 1)
+    elif rows_of("SERVO_OUTPUT_RAW"):
+        def to_unit(pwm: np.ndarray) -> np.ndarray:
+            return np.where(pwm > 0, (pwm - _PWM_CENTRE_US) / _PWM_HALF_RANGE_US, np.nan)
+
+        data["rudder"] = series_of("SERVO_OUTPUT_RAW", 2, 0, to_unit)
+        data["throttle"] = series_of("SERVO_OUTPUT_RAW", 2, 1, to_unit)
+    battery_kind = "BATTERY_STATUS" if rows_of("BATTERY_STATUS") else "SYS_STATUS"
+    data["voltage"] = series_of(battery_kind, 2, 0)
+    data["current"] = series_of(battery_kind, 2, 1)
+    truth_kind = next((kind for kind in TRUTH_MESSAGE_TYPES if truth_rows.get(kind)), None)
+    if truth_kind is not None:  # one kind only: mavboat's simulator sends two messages per truth sample
+        t, lat, lon, roll, pitch, yaw, vn, ve = _columns(truth_rows[truth_kind], 7)
+        data.update(heading_true=Series(t, yaw), roll_true=Series(t, roll), pitch_true=Series(t, pitch),
+                    speed_true=Series(t, np.hypot(vn, ve)), track_true=Track(t, lat, lon))
+
+    homes = rows_of("HOME_POSITION")
+    home = GeoPoint(homes[-1][1], homes[-1][2]) if homes else None
+    if home is None and 0 in mission and (mission[0][2] or mission[0][3]):
+        home = GeoPoint(mission[0][2], mission[0][3])
+    legs = _legs_from_tlog(heartbeats[vehicle], rows_of("MISSION_CURRENT"), mission, home,
+                           data.get("track_estimated"), wp_radius, last_s)
+    waypoints = tuple(
+        Waypoint(seq, GeoPoint(item[2], item[3]), item[4] if item[4] > 0 else wp_radius)
+        for seq, item in sorted(mission.items()) if seq > 0 and int(item[1]) in _NAV_COMMANDS_WITH_POSITION
+    )
+    return RunData(name=name, source="tlog", duration_s=last_s, tracking=tuple((l.start_s, l.end_s) for l in legs),
+                   legs=legs, waypoints=waypoints, home=home, problems=tuple(problems),
+                   **{k: v for k, v in data.items() if v is not None})
+
+
+def _legs_from_tlog(heartbeats: list, currents: list, mission: dict[int, tuple], home: GeoPoint | None,
+                    track: Track | None, wp_radius_m: float, end_s: float) -> tuple[LegSpan, ...]:
+    """Legs from the modes (AUTO, RTL while armed), MISSION_CURRENT and the mission items."""
+    hb_t = np.array([row[0] for row in heartbeats])
+    hb_mode = np.array([row[4] for row in heartbeats])
+    hb_armed = np.array([int(row[3]) & mavlink.MAV_MODE_FLAG_SAFETY_ARMED != 0 for row in heartbeats])
+    cur_t = np.array([row[0] for row in currents]) if currents else np.empty(0)
+    cur_seq = np.array([row[1] for row in currents]) if currents else np.empty(0)
+    instants = sorted(set(hb_t.tolist()) | set(cur_t.tolist()))
+
+    def target_at(at_s: float) -> tuple[int, GeoPoint, float] | None:
+        index = int(np.searchsorted(hb_t, at_s, side="right")) - 1
+        if index < 0 or not hb_armed[index]:
+            return None
+        mode = int(hb_mode[index])
+        if mode == ModeNumber.RTL:
+            return (0, home, wp_radius_m) if home is not None else None
+        if mode != ModeNumber.AUTO:
+            return None
+        seq = _step_value(cur_t, cur_seq, at_s)
+        item = mission.get(int(seq)) if math.isfinite(seq) else None
+        if item is None:
+            return None
+        if int(item[1]) == mavlink.MAV_CMD_NAV_RETURN_TO_LAUNCH:
+            return (int(seq), home, wp_radius_m) if home is not None else None
+        if int(item[1]) not in _NAV_COMMANDS_WITH_POSITION:
+            return None
+        return int(seq), GeoPoint(item[2], item[3]), item[4] if item[4] > 0 else wp_radius_m
+
+    spans: list[list] = []  # [target, start, follows another leg, end]
+    current = None
+    for at_s in instants:
+        target = target_at(at_s)
+        if target == current:
+            continue
+        if current is not None:
+            spans[-1][3] = at_s
+        if target is not None:
+            spans.append([target, at_s, current is not None, end_s])
+        current = target
+    legs: list[LegSpan] = []
+    for target, start_s, follows, stop_s in spans:
+        seq, point, radius = target
+        origin = point
+        if follows and legs and legs[-1].end_s == start_s:
+            origin = legs[-1].target
+        elif track is not None and len(track):
+            lat = _step_value(track.time_s, track.lat_deg, start_s)
+            lon = _step_value(track.time_s, track.lon_deg, start_s)
+            if math.isfinite(lat) and math.isfinite(lon):
+                origin = GeoPoint(lat, lon)
+        legs.append(LegSpan(seq, origin, point, float(radius), float(start_s), float(stop_s), stop_s < end_s))
+    return tuple(legs)
