@@ -8,7 +8,7 @@ from mission.errors import MissionError
 from mission.geodesy import GeoPoint
 from mission.sequencer import Phase
 from mavboat.modes.base import Mode, ModeNumber
-from mavboat.navigation.station import DRIFT, station_keep
+from mavboat.navigation.station import DRIFT, StationKeeper
 from mavboat.state import Setpoint
 
 if TYPE_CHECKING:
@@ -21,6 +21,10 @@ class AutoMode(Mode):
     number = ModeNumber.AUTO
     needs_position = True
     autonomous = True
+
+    def __init__(self) -> None:
+        self.station = StationKeeper()
+        self._holding_seq: int | None = None
 
     def enter(self, vehicle: "Vehicle", now_s: float) -> str | None:
         if not vehicle.missions.has_mission:
@@ -50,8 +54,11 @@ class AutoMode(Mode):
         if leg is None or vehicle.mode is not self:
             return DRIFT
         if out.phase in (Phase.HOLDING, Phase.LOITERING):
+            if out.current_seq != self._holding_seq:
+                self._holding_seq = out.current_seq
+                self.station.reset()
             if vehicle.seed_baseline:
                 return DRIFT  # the seed stopped the motor and centred the rudder while waiting
-            return station_keep(leg.target.lat_deg, leg.target.lon_deg, nav, vehicle.params)
+            return self.station.setpoint(leg.target.lat_deg, leg.target.lon_deg, nav, vehicle.params)
         guidance = vehicle.guide(leg)
         return Setpoint(heading_rad=guidance.heading_rad, speed_m_s=guidance.speed_m_s)

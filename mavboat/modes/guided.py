@@ -10,7 +10,7 @@ from mission.geodesy import GeoPoint
 from mission.legs import Leg
 from mavboat.mavlink import mavlink
 from mavboat.modes.base import Mode, ModeNumber
-from mavboat.navigation.station import DRIFT, station_keep
+from mavboat.navigation.station import DRIFT, StationKeeper
 from mavboat.state import Setpoint
 
 if TYPE_CHECKING:
@@ -25,6 +25,7 @@ class GuidedMode(Mode):
     autonomous = True
 
     def __init__(self) -> None:
+        self.station = StationKeeper()
         self.leg: Leg | None = None
         self.arrived = False
         self.hold_at: GeoPoint | None = None
@@ -33,6 +34,7 @@ class GuidedMode(Mode):
         refusal = super().enter(vehicle, now_s)
         if refusal:
             return refusal
+        self.station.reset()
         self.leg = None
         self.arrived = False
         self.hold_at = GeoPoint(vehicle.nav.lat_deg, vehicle.nav.lon_deg)
@@ -47,6 +49,7 @@ class GuidedMode(Mode):
             acceptance_radius_m=float(vehicle.params["WP_RADIUS"]), hold_time_s=math.inf, speed_m_s=speed,
         )
         self.arrived = False
+        self.station.reset()
         vehicle.navigator.reset()
 
     def update(self, vehicle: "Vehicle", now_s: float) -> Setpoint:
@@ -54,12 +57,12 @@ class GuidedMode(Mode):
         if not nav.position_ok:
             return DRIFT
         if self.leg is None:
-            return station_keep(self.hold_at.lat_deg, self.hold_at.lon_deg, nav, vehicle.params)
+            return self.station.setpoint(self.hold_at.lat_deg, self.hold_at.lon_deg, nav, vehicle.params)
         if not self.arrived and vehicle.navigator.reached(self.leg, GeoPoint(nav.lat_deg, nav.lon_deg)):
             self.arrived = True
             vehicle.router.broadcast(mavlink.MAVLink_mission_item_reached_message(0))
             vehicle.status.info("Reached destination")
         if self.arrived:
-            return station_keep(self.leg.target.lat_deg, self.leg.target.lon_deg, nav, vehicle.params)
+            return self.station.setpoint(self.leg.target.lat_deg, self.leg.target.lon_deg, nav, vehicle.params)
         guidance = vehicle.guide(self.leg)
         return Setpoint(heading_rad=guidance.heading_rad, speed_m_s=guidance.speed_m_s)

@@ -5,7 +5,7 @@ from __future__ import annotations
 from typing import TYPE_CHECKING
 
 from mavboat.modes.base import Mode, ModeNumber
-from mavboat.navigation.station import station_keep
+from mavboat.navigation.station import StationKeeper
 from mavboat.state import Home, Setpoint
 
 if TYPE_CHECKING:
@@ -20,14 +20,16 @@ class LoiterMode(Mode):
     autonomous = True
 
     def __init__(self) -> None:
+        self.station = StationKeeper()
         self.target: Home | None = None
 
     def enter(self, vehicle: "Vehicle", now_s: float) -> str | None:
         refusal = super().enter(vehicle, now_s)
         if refusal:
             return refusal
+        self.station.reset()
         self.target = Home(vehicle.nav.lat_deg, vehicle.nav.lon_deg, vehicle.nav.alt_m)
         return None
 
     def update(self, vehicle: "Vehicle", now_s: float) -> Setpoint:
-        return station_keep(self.target.lat_deg, self.target.lon_deg, vehicle.nav, vehicle.params)
+        return self.station.setpoint(self.target.lat_deg, self.target.lon_deg, vehicle.nav, vehicle.params)

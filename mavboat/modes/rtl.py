@@ -9,7 +9,7 @@ from mission.geodesy import GeoPoint
 from mission.legs import Leg
 from mavboat.mavlink import mavlink
 from mavboat.modes.base import Mode, ModeNumber
-from mavboat.navigation.station import station_keep
+from mavboat.navigation.station import StationKeeper
 from mavboat.state import Setpoint
 
 if TYPE_CHECKING:
@@ -25,6 +25,7 @@ class RtlMode(Mode):
     can_arm_in = False
 
     def __init__(self) -> None:
+        self.station = StationKeeper()
         self.leg: Leg | None = None
         self.arrived = False
 
@@ -34,6 +35,7 @@ class RtlMode(Mode):
         refusal = super().enter(vehicle, now_s)
         if refusal:
             return refusal
+        self.station.reset()
         speed = vehicle.params["RTL_SPEED"] or vehicle.params["WP_SPEED"]
         self.leg = Leg(
             seq=0, command=mavlink.MAV_CMD_NAV_RETURN_TO_LAUNCH,
@@ -51,6 +53,6 @@ class RtlMode(Mode):
             self.arrived = True
             vehicle.status.info("Reached destination")
         if self.arrived:
-            return station_keep(self.leg.target.lat_deg, self.leg.target.lon_deg, nav, vehicle.params)
+            return self.station.setpoint(self.leg.target.lat_deg, self.leg.target.lon_deg, nav, vehicle.params)
         guidance = vehicle.guide(self.leg)
         return Setpoint(heading_rad=guidance.heading_rad, speed_m_s=guidance.speed_m_s)
