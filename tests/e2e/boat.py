@@ -308,9 +308,106 @@ class GcsClient:
         """True when ``msg`` (with target_system/target_component) is addressed to this client."""
         return (msg.target_system, msg.target_component) == (self.sysid, self.compid)
 
+    def wait_for(self, kinds: str | list[str], timeout_s: float, what: str,
+                 predicate: Callable[[mavlink.MAVLink_message], bool] = lambda _: True) -> mavlink.MAVLink_message:
+        """The next message of ``kinds`` from vehicle 1/1 for which ``predicate`` holds; AssertionError after ``timeout_s``."""
+        deadline = time.monotonic() + timeout_s
+        while (remaining := deadline - time.monotonic()) > 0:
+            msg = self.conn.recv_match(type=kinds, blocking=True, timeout=remaining)
+            if msg is not None and (msg.get_srcSystem(), msg.get_srcComponent()) == (1, 1) and predicate(msg):
+                return msg
+        raise AssertionError(f"the boat never sent {what} within {timeout_s:.0f} s")
+
+    def set_param(self, name: str, value: float, timeout_s: float = 5.0) -> float:
+        """PARAM_SET ``name`` (typed as the boat declares it); the value the boat echoes."""
+        current = self.read_param(name, timeout_s)
+        self.conn.mav.param_set_send(1, 1, name.encode(), value, current.param_type)
+        echo = self.wait_for("PARAM_VALUE", timeout_s, f"PARAM_VALUE {name}",
+                             lambda m: m.param_id.rstrip("\0") == name)
+        return echo.param_value
+
+    def read_param(self, name: str, timeout_s: float = 5.0) -> mavlink.MAVLink_param_value_message:
+        """PARAM_REQUEST_READ by name; the boat's PARAM_VALUE."""
+        self.conn.mav.param_request_read_send(1, 1, name.encode(), -1)
+        return self.wait_for("PARAM_VALUE", timeout_s, f"PARAM_VALUE {name}", lambda m: m.param_id.rstrip("\0") == name)
+
+    def set_mode(self, custom_mode: int, timeout_s: float = 5.0) -> int:
+        """MAV_CMD_DO_SET_MODE to Rover mode ``custom_mode``; the ACK's result."""
+        command = mavlink.MAV_CMD_DO_SET_MODE
+        self.command_long(command, mavlink.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED, custom_mode)
+        ack = self.ack_for(command, timeout_s)
+        assert ack is not None, f"no COMMAND_ACK for mode {custom_mode}"
+        return ack.result
+
+    def arm(self, timeout_s: float = 5.0) -> int:
+        """MAV_CMD_COMPONENT_ARM_DISARM(1); the ACK's result."""
+        command = mavlink.MAV_CMD_COMPONENT_ARM_DISARM
+        self.command_long(command, 1)
+        ack = self.ack_for(command, timeout_s)
+        assert ack is not None, "no COMMAND_ACK for arming"
+        return ack.result
+
+    def upload_mission(self, items: "list[MissionWireItem]", timeout_s: float = 10.0) -> int:
+        """Upload ``items`` (seq 0 = home) by the mission protocol, answering each request; the MISSION_ACK type."""
+        self.conn.mav.mission_count_send(1, 1, len(items), mavlink.MAV_MISSION_TYPE_MISSION)
+        deadline = time.monotonic() + timeout_s
+        while (remaining := deadline - time.monotonic()) > 0:
+            msg = self.wait_for(["MISSION_REQUEST_INT", "MISSION_REQUEST", "MISSION_ACK"], remaining,
+                                "a mission request or ack", self.is_addressed)
+            if msg.get_type() == "MISSION_ACK":
+                return msg.type
+            item = items[msg.seq]
+            self.conn.mav.mission_item_int_send(
+                1, 1, msg.seq, item.frame, item.command, int(msg.seq == 0), int(item.autocontinue),
+                item.param1, item.param2, item.param3, item.param4, item.x, item.y, item.z,
+                mavlink.MAV_MISSION_TYPE_MISSION)
+        raise AssertionError(f"mission upload not finished within {timeout_s:.0f} s")
+
+    def download_mission(self, timeout_s: float = 10.0) -> "list[MissionWireItem]":
+        """The boat's mission (seq 0 = home) by MISSION_REQUEST_LIST and one MISSION_REQUEST_INT per item."""
+        self.conn.mav.mission_request_list_send(1, 1, mavlink.MAV_MISSION_TYPE_MISSION)
+        count = self.wait_for("MISSION_COUNT", timeout_s, "MISSION_COUNT", self.is_addressed).count
+        items = []
+        for seq in range(count):
+            self.conn.mav.mission_request_int_send(1, 1, seq, mavlink.MAV_MISSION_TYPE_MISSION)
+            msg = self.wait_for("MISSION_ITEM_INT", timeout_s, f"MISSION_ITEM_INT {seq}",
+                                lambda m, seq=seq: self.is_addressed(m) and m.seq == seq)
+            items.append(MissionWireItem.from_message(msg))
+        self.conn.mav.mission_ack_send(1, 1, mavlink.MAV_MISSION_ACCEPTED, mavlink.MAV_MISSION_TYPE_MISSION)
+        return items
+
     def close(self) -> None:
         """Release the socket."""
         self.conn.close()
+
+
+@dataclass(frozen=True)
+class MissionWireItem:
+    """The fields of one MISSION_ITEM_INT that a round trip must keep (lat/lon in degE7)."""
+
+    frame: int
+    command: int
+    autocontinue: bool
+    param1: float
+    param2: float
+    param3: float
+    param4: float
+    x: int
+    y: int
+    z: float
+
+    @classmethod
+    def from_message(cls, msg: mavlink.MAVLink_mission_item_int_message) -> "MissionWireItem":
+        """Decode MISSION_ITEM_INT."""
+        return cls(msg.frame, msg.command, bool(msg.autocontinue), msg.param1, msg.param2, msg.param3,
+                   msg.param4, msg.x, msg.y, msg.z)
+
+    @classmethod
+    def from_item(cls, item: object) -> "MissionWireItem":
+        """From anything with MISSION_ITEM_INT's attribute names (``mission.items.MissionItem``, MAVSDK's)."""
+        return cls(int(item.frame), int(item.command), bool(item.autocontinue), float(item.param1),
+                   float(item.param2), float(item.param3), float(item.param4), int(item.x), int(item.y),
+                   float(item.z))
 
 
 def run_mavboat(args: list[str], cwd: Path, timeout_s: float = 30.0) -> subprocess.CompletedProcess:
@@ -359,6 +456,18 @@ class MavProxy:
             if match:
                 return match
         raise AssertionError(f"MAVProxy never printed {pattern!r}; last lines:\n" + "\n".join(self.transcript[-30:]))
+
+    def fetched_param(self, name: str, timeout_s: float = 5.0) -> float:
+        """``param fetch NAME``: the value the boat itself reports now."""
+        self.send(f"param fetch {name}")
+        return float(self.expect(rf"\b{name} = (-?\d+(?:\.\d+)?(?:[eE][-+]?\d+)?)", timeout_s).group(1))
+
+    def wait_param(self, name: str, value: float, timeout_s: float = 10.0) -> float:
+        """Fetch ``name`` from the boat until it reads ``value`` (MAVProxy sends a set when idle); the last read."""
+        deadline = time.monotonic() + timeout_s
+        while abs((read := self.fetched_param(name)) - value) > 1e-5 and time.monotonic() < deadline:
+            time.sleep(0.2)
+        return read
 
     def close(self) -> None:
         """``exit`` on the console, then end of input; killed if it lingers."""
