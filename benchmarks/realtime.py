@@ -66,7 +66,7 @@ def _pin(core: int | None):
     return lambda: os.sched_setaffinity(0, {core})
 
 
-def closed_loop(speedup: float, wall_s: float, core: int | None = None) -> dict[str, float]:
+def closed_loop(speedup: float, wall_s: float, core: int | None = None, lockstep_ms: int = 20) -> dict[str, float]:
     """Run ``mavboat sitl`` for ``wall_s``; return sim seconds per wall second and CPU shares."""
     truth_port, gcs_port = _free_udp_port(), _free_udp_port()
     truth = mavutil.mavlink_connection(f"udpin:127.0.0.1:{truth_port}", dialect=DIALECT)
@@ -75,7 +75,7 @@ def closed_loop(speedup: float, wall_s: float, core: int | None = None) -> dict[
         proc = subprocess.Popen(
             [sys.executable, "-m", "mavboat", "--log-level", "WARNING", "sitl", "--speedup", str(speedup),
              "--out", f"udpout:127.0.0.1:{gcs_port}", "--truth", f"udpout:127.0.0.1:{truth_port}",
-             "--state-dir", state_dir],
+             "--state-dir", state_dir, "--lockstep-ms", str(lockstep_ms)],
             stdin=subprocess.DEVNULL, preexec_fn=_pin(core),
         )
         try:
@@ -125,13 +125,14 @@ def main(argv: list[str] | None = None) -> int:
     where = f"both processes on core {core}" if core is not None else "processes spread over the cores"
     print(f"mavboat bench ({where})")
     print(f"physics step alone (baseline) : {step_s * 1e6:8.1f} us/step = {physics_rtf:8.0f}x real time")
-    fast = closed_loop(0.0, args.seconds, core)
-    print(f"closed loop, --speedup 0      : {fast['rtf']:8.1f}x real time "
-          f"({fast['sim_s']:.0f} s simulated in {fast['wall_s']:.0f} s); {fast['rtf'] / physics_rtf:.3f} of the baseline")
-    print(f"   CPU: vehicle {fast['vehicle_cpu'] * 100:5.1f} % of a core, simulator {fast['sitl_cpu'] * 100:5.1f} %")
-    real = closed_loop(1.0, args.seconds, core)
-    print(f"real-time pace, --speedup 1   : {real['rtf']:8.3f}x real time; vehicle {real['vehicle_cpu'] * 100:5.2f} % "
-          f"of a core, simulator {real['sitl_cpu'] * 100:5.2f} %")
+    for lockstep_ms in (20, 50):
+        fast = closed_loop(0.0, args.seconds, core, lockstep_ms)
+        print(f"lockstep {lockstep_ms} ms, --speedup 0 : {fast['rtf']:7.1f}x real time "
+              f"({fast['sim_s']:.0f} s simulated in {fast['wall_s']:.0f} s); {fast['rtf'] / physics_rtf:.3f} of the baseline; "
+              f"CPU: vehicle {fast['vehicle_cpu'] * 100:5.1f} %, simulator {fast['sitl_cpu'] * 100:5.1f} %")
+        real = closed_loop(1.0, args.seconds, core, lockstep_ms)
+        print(f"lockstep {lockstep_ms} ms, --speedup 1 : {real['rtf']:7.3f}x real time; "
+              f"CPU: vehicle {real['vehicle_cpu'] * 100:5.2f} % of a core, simulator {real['sitl_cpu'] * 100:5.2f} %")
     return 0
 
 

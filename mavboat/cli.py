@@ -65,6 +65,8 @@ def build_parser() -> argparse.ArgumentParser:
     sitl.add_argument("--state-dir", type=Path, default=Path("state"), help="where parameters and missions persist")
     sitl.add_argument("--sysid", type=int, default=1, help="MAVLink system id (1-255)")
     sitl.add_argument("--seed", type=int, default=None, help="random seed (overrides the scenario's)")
+    sitl.add_argument("--lockstep-ms", type=int, default=20, choices=(10, 20, 30, 40, 50),
+                      help="simulated time per lockstep exchange with the simulator (default 20 ms: the control period)")
     sitl.add_argument("--log-dir", type=Path, default=None,
                       help="where each run's log folder goes (default: STATE_DIR/logs)")
 
@@ -158,7 +160,7 @@ def sitl_options(args: argparse.Namespace) -> SitlOptions:
     return SitlOptions(
         home=home, speedup=args.speedup, scenario=args.scenario,
         outputs=tuple(args.out) if args.out else DEFAULT_OUTPUTS, truth=args.truth,
-        state_dir=args.state_dir, sysid=args.sysid, seed=args.seed, log_dir=args.log_dir,
+        state_dir=args.state_dir, sysid=args.sysid, seed=args.seed, frame_steps=args.lockstep_ms // 10, log_dir=args.log_dir,
     )
 
 

@@ -51,6 +51,7 @@ class SitlOptions:
     sysid: int
     seed: int | None = None
     log_dir: Path | None = None
+    frame_steps: int = 2
 
 
 def _die_with_parent() -> None:
@@ -74,6 +75,7 @@ def sitl_command(options: SitlOptions, hil_port: int) -> list[str]:
         cmd += ["--truth", options.truth]
     if options.seed is not None:
         cmd += ["--seed", str(options.seed)]
+    cmd += ["--frame-steps", str(options.frame_steps)]
     return cmd
 
 
