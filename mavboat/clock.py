@@ -17,6 +17,10 @@ class Clock(Protocol):
         """Seconds since the vehicle started."""
         ...
 
+    def advance_to(self, time_s: float) -> None:
+        """A sensor sample stamped ``time_s`` arrived (lockstep clocks move; others ignore it)."""
+        ...
+
 
 class MonotonicClock:
     """Wall-clock time from ``time.monotonic``, zeroed at construction."""
@@ -26,6 +30,9 @@ class MonotonicClock:
 
     def now_s(self) -> float:
         return time.monotonic() - self._start
+
+    def advance_to(self, time_s: float) -> None:
+        """Wall time moves by itself: nothing to do."""
 
 
 class SimClock:

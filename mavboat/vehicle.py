@@ -7,6 +7,7 @@ simulator allows. Nothing here blocks except the wait for the next sensor sample
 
 from __future__ import annotations
 
+import dataclasses
 import logging
 import math
 import os
@@ -38,6 +39,7 @@ from mavboat.modes.loiter import LoiterMode
 from mavboat.modes.rtl import RtlMode
 from mavboat.navigation import line_of_sight, seed, station
 from mavboat.navigation.base import Guidance, Navigator
+from mavboat.navigation.station import DRIFT
 from mavboat.navigation.line_of_sight import LineOfSightNavigator
 from mavboat.navigation.seed import SeedNavigator
 from mavboat.params import ParamRegistry, ParamSpec, ParamStore, ParamType, ensure_dir
@@ -84,6 +86,13 @@ FORCE_ARM_MAGIC = 21196
 _IMU_TIMEOUT_S = 0.5
 
 
+def _clamp(value: float, low: float) -> float:
+    """``value`` within [low, 1]; a non-finite command is no command (0), never full deflection."""
+    if not math.isfinite(value):
+        return 0.0
+    return max(low, min(1.0, value))
+
+
 def declared_params() -> ParamRegistry:
     """A registry holding every parameter of the vehicle at its default."""
     registry = ParamRegistry()
@@ -105,8 +114,6 @@ class VehicleConfig:
 class LoopStats:
     """CPU time spent in the loop, for SYS_STATUS load and the benchmark."""
 
-    cpu_s: float = 0.0
-    ticks: int = 0
     window_cpu_s: float = 0.0
     window_start_wall_s: float = field(default_factory=time.monotonic)
     load_permille: float = 0.0
@@ -139,6 +146,7 @@ class Vehicle:
         self.armed = False
         self.reboot_requested = False
         self.home: Home | None = None
+        self._home_set_explicitly = False
         self.gps: GpsFix | None = None
         self.battery: BatteryState | None = None
         self.nav: NavState | None = None
@@ -246,18 +254,18 @@ class Vehicle:
         return None
 
     def change_speed(self, speed_m_s: float) -> str | None:
-        """DO_CHANGE_SPEED as a command: the running leg takes the new speed."""
-        if self.mode.number == ModeNumber.GUIDED and self.mode.leg is not None:
+        """DO_CHANGE_SPEED as a command: the running leg takes the new speed (not saved)."""
+        number = self.mode.number
+        if number == ModeNumber.GUIDED and self.mode.leg is not None:
             self.mode.go_to(self, self.mode.leg.target.lat_deg, self.mode.leg.target.lon_deg, speed_m_s)
             return None
-        if self.mode.number == ModeNumber.RTL:
-            self.params.set("RTL_SPEED", speed_m_s)
-            self.mode.enter(self, self.clock.now_s())
+        if number == ModeNumber.RTL:
+            self.mode.change_speed(speed_m_s)
             return None
-        if self.mode.number == ModeNumber.AUTO:
-            self.params.set("WP_SPEED", speed_m_s)
+        if number == ModeNumber.AUTO and self.missions.sequencer is not None:
+            self.missions.sequencer.change_speed(speed_m_s)
             return None
-        return f"change speed: not in AUTO, GUIDED or RTL"
+        return "change speed: not in AUTO, GUIDED or RTL"
 
     def set_servo(self, channel: int, pwm_us: int) -> None:
         """Hold an auxiliary servo output (bait release and the like) at ``pwm_us``."""
@@ -308,6 +316,7 @@ class Vehicle:
             return refusal
         self.mode.exit(self, now)
         self.mode = mode
+        self._reset_controllers()
         logger.info("mode %s (%s)", mode.name, reason)
         self.telemetry.send_now("HEARTBEAT")
         return None
@@ -345,6 +354,9 @@ class Vehicle:
             failures = self.prearm_failures()
             if failures:
                 return "Arm: " + failures[0]
+        if not self._home_set_explicitly and self.position_ok:
+            # as ArduPilot: home is where the boat is armed, unless someone put it elsewhere
+            self.set_home(Home(self.nav.lat_deg, self.nav.lon_deg, self.nav.alt_m), "armed here")
         self.armed = True
         self.status.info("Throttle armed")
         self.telemetry.send_now("HEARTBEAT")
@@ -378,7 +390,9 @@ class Vehicle:
         register(mavlink.MAV_CMD_PREFLIGHT_REBOOT_SHUTDOWN, self._cmd_reboot)
 
     def _cmd_arm_disarm(self, request: CommandRequest) -> CommandResult:
-        want_armed = (request.param(1) or 0.0) >= 0.5
+        if request.param(1) is None:
+            return CommandResult(mavlink.MAV_RESULT_DENIED, "arm/disarm: param1 not given")
+        want_armed = request.param(1) >= 0.5
         force = request.param(2) == FORCE_ARM_MAGIC
         if not want_armed:
             self.disarm("ground station")
@@ -432,6 +446,7 @@ class Vehicle:
             if not self.position_ok:
                 return CommandResult(mavlink.MAV_RESULT_FAILED, "set home: no position")
             self.set_home(Home(self.nav.lat_deg, self.nav.lon_deg, self.nav.alt_m), "here")
+            self._home_set_explicitly = True
             return ACCEPTED
         lat, lon = request.lat_deg, request.lon_deg
         if lat is None or lon is None or not (-90 <= lat <= 90 and -180 <= lon <= 180) or (lat == 0 and lon == 0):
@@ -440,6 +455,7 @@ class Vehicle:
         if alt is not None and not HOME_ALT_MIN_M <= alt <= HOME_ALT_MAX_M:
             return CommandResult(mavlink.MAV_RESULT_DENIED, f"set home: altitude {alt:g} m out of range")
         self.set_home(Home(lat, lon, alt if alt is not None else 0.0), "ground station")
+        self._home_set_explicitly = True
         return ACCEPTED
 
     # ------------------------------------------------------------------ the loop
@@ -469,7 +485,7 @@ class Vehicle:
 
     def tick(self, sample: ImuSample) -> None:
         """One loop iteration at the IMU's time: estimate, run due tasks, write outputs."""
-        self.clock.advance_to(sample.time_s)  # type: ignore[attr-defined]
+        self.clock.advance_to(sample.time_s)
         now = self.clock.now_s()
         self.last_imu = sample
         self.pilot.set_time(now)
@@ -493,7 +509,10 @@ class Vehicle:
         dt = now_s - self._last_control_s if self._last_control_s is not None else 1.0 / CONTROL_RATE_HZ
         self._last_control_s = now_s
         self.guidance = None
-        setpoint = self.mode.update(self, now_s)
+        if self.mode.needs_position and not self.position_ok:
+            setpoint = DRIFT  # never steer on a stale position, whatever the failsafe settings
+        else:
+            setpoint = self.mode.update(self, now_s)
         rudder = setpoint.rudder if setpoint.rudder is not None else 0.0
         throttle = setpoint.throttle if setpoint.throttle is not None else 0.0
         nav = self.nav
@@ -513,17 +532,21 @@ class Vehicle:
                 speed = self.speed_controller.update(setpoint.speed_m_s, nav.ground_speed_m_s, dt)
             throttle, self.speed_terms = speed.throttle, speed.terms
         else:
-            for controller in (self.heading_controller, self.speed_controller, self.seed_rudder, self.seed_speed):
-                controller.reset()
+            self._reset_controllers()
         if not self.armed:
             self.actuators = ActuatorCommand.safe()
+            self._reset_controllers()  # nothing winds up while the outputs are held safe
         else:
             self.actuators = ActuatorCommand(
-                rudder=max(-1.0, min(1.0, rudder)), throttle=max(0.0, min(1.0, throttle)),
+                rudder=_clamp(rudder, -1.0), throttle=_clamp(throttle, 0.0),
                 servo_pwm_us=tuple(self.servo_pwm_us.get(ch, 0) for ch in range(1, 17)),
             )
         for record in self.recorders:
             record(self, now_s)
+
+    def _reset_controllers(self) -> None:
+        for controller in (self.heading_controller, self.speed_controller, self.seed_rudder, self.seed_speed):
+            controller.reset()
 
     def _nav_controller_output(self):
         guidance = self.guidance
@@ -554,7 +577,7 @@ class Vehicle:
         self.health = health
         prearm = not self.prearm_failures()
         if prearm != self.health.prearm:
-            self.health = SensorHealth(**{**health.__dict__, "prearm": prearm})
+            self.health = dataclasses.replace(health, prearm=prearm)
 
     def run(self, should_stop: Callable[[], bool], wait_s: float = 0.1) -> None:
         """Serve until ``should_stop()``: wait on the backend and the links, handle what arrives."""
@@ -573,7 +596,6 @@ class Vehicle:
             if link_ready:
                 self.router.poll(link_ready)
             spent = time.process_time() - started
-            stats.cpu_s += spent
             stats.window_cpu_s += spent
             wall = time.monotonic()
             if wall - stats.window_start_wall_s >= 1.0:

@@ -242,6 +242,12 @@ class Sequencer:
         """Use new parameters from now on (the current leg picks them up at once)."""
         self._config = config
 
+    def change_speed(self, speed_m_s: float) -> None:
+        """DO_CHANGE_SPEED received as a command: the running and later legs take ``speed_m_s``."""
+        if not (math.isfinite(speed_m_s) and speed_m_s > 0.0):
+            raise ValueError(f"speed must be a positive finite number, got {speed_m_s!r}")
+        self._speed_override_m_s = speed_m_s
+
     def set_home(self, position: GeoPoint) -> None:
         """Home moved (arming, MAV_CMD_DO_SET_HOME, a better fix): RTL legs lead there."""
         self._home = position

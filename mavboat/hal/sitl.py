@@ -43,8 +43,8 @@ def gps_from_hil(msg: mavlink.MAVLink_message) -> GpsFix:
     """HIL_GPS (degE7, mm, cm/s) as a GpsFix in SI."""
     return GpsFix(
         time_s=msg.time_usec * 1e-6,
-        lat_deg=msg.lat * 1e-7,
-        lon_deg=msg.lon * 1e-7,
+        lat_deg=msg.lat / 1e7,
+        lon_deg=msg.lon / 1e7,
         alt_m=msg.alt * 1e-3,
         vel_ned_m_s=(msg.vn * 0.01, msg.ve * 0.01, msg.vd * 0.01),
         fix_type=msg.fix_type,
@@ -63,7 +63,7 @@ def rc_from_hil(msg: mavlink.MAVLink_message) -> RcInput:
 def battery_from_status(msg: mavlink.MAVLink_message, now_s: float) -> BatteryState:
     """BATTERY_STATUS (mV per cell or total in cell 0, cA, mAh, %) as a BatteryState."""
     cells = [v for v in msg.voltages if v != _UINT16_MAX]
-    voltage_v = sum(cells) * 1e-3
+    voltage_v = sum(cells) * 1e-3 if cells else math.nan
     current_a = msg.current_battery * 0.01 if msg.current_battery >= 0 else math.nan
     remaining = msg.battery_remaining / 100.0 if msg.battery_remaining >= 0 else None
     consumed = float(msg.current_consumed) if msg.current_consumed >= 0 else math.nan

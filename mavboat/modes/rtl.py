@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from typing import TYPE_CHECKING
 
@@ -46,6 +47,10 @@ class RtlMode(Mode):
         self.arrived = False
         vehicle.navigator.reset()
         return None
+
+    def change_speed(self, speed_m_s: float) -> None:
+        """DO_CHANGE_SPEED while returning: this return goes at ``speed_m_s``."""
+        self.leg = dataclasses.replace(self.leg, speed_m_s=speed_m_s)
 
     def update(self, vehicle: "Vehicle", now_s: float) -> Setpoint:
         nav = vehicle.nav

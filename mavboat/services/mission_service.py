@@ -308,8 +308,8 @@ class MissionService:
         if legacy:
             is_global = item.frame in _GLOBAL_FRAMES
             frame = _FLOAT_FRAMES.get(item.frame, item.frame)
-            x = item.x * 1e-7 if is_global else float(item.x)
-            y = item.y * 1e-7 if is_global else float(item.y)
+            x = item.x / 1e7 if is_global else float(item.x)
+            y = item.y / 1e7 if is_global else float(item.y)
             return mavlink.MAVLink_mission_item_message(
                 *common, frame, item.command, int(item.current), int(item.autocontinue),
                 item.param1, item.param2, item.param3, item.param4, x, y, item.z, item.mission_type)

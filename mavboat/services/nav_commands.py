@@ -100,8 +100,9 @@ class NavCommands:
 
     def _change_speed(self, request: CommandRequest) -> CommandResult:
         speed = request.param(2)
-        if speed is None or not 0 < speed <= 10:
-            return CommandResult(mavlink.MAV_RESULT_DENIED, "change speed: 0 < speed <= 10 m/s")
+        limit = self._vehicle.params.spec("WP_SPEED").maximum
+        if speed is None or not 0 < speed <= limit:
+            return CommandResult(mavlink.MAV_RESULT_DENIED, f"change speed: 0 < speed <= {limit:g} m/s")
         refusal = self._vehicle.change_speed(speed)
         if refusal:
             return CommandResult(mavlink.MAV_RESULT_DENIED, refusal)
@@ -140,7 +141,7 @@ class NavCommands:
             return
         if msg.type_mask & _POSITION_TYPE_MASK_IGNORE_POSITION == _POSITION_TYPE_MASK_IGNORE_POSITION:
             return
-        refusal = vehicle.guided_go_to(msg.lat_int * 1e-7, msg.lon_int * 1e-7, None)
+        refusal = vehicle.guided_go_to(msg.lat_int / 1e7, msg.lon_int / 1e7, None)
         if refusal:
             vehicle.status.warning(refusal)
 
@@ -148,7 +149,7 @@ class NavCommands:
         vehicle = self._vehicle
         if msg.current != 2 or not vehicle.router.is_for_us(msg):
             return
-        lat, lon = (msg.x * 1e-7, msg.y * 1e-7) if msg.get_type() == "MISSION_ITEM_INT" else (msg.x, msg.y)
+        lat, lon = (msg.x / 1e7, msg.y / 1e7) if msg.get_type() == "MISSION_ITEM_INT" else (msg.x, msg.y)
         if vehicle.mode.number != ModeNumber.GUIDED:
             result = mavlink.MAV_MISSION_ERROR
         else:

@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import math
-import time
 from typing import TYPE_CHECKING
 
 from mavboat.mavlink import mavlink
@@ -92,7 +91,7 @@ def register_reports(telemetry: Telemetry, vehicle: "Vehicle") -> None:
     def sys_status():
         present, enabled, healthy = sensor_bits(vehicle)
         battery = vehicle.battery
-        voltage_mv = int(battery.voltage_v * 1000) if battery else _UINT16_MAX
+        voltage_mv = int(battery.voltage_v * 1000) if battery and math.isfinite(battery.voltage_v) else _UINT16_MAX
         current_ca = int(battery.current_a * 100) if battery and math.isfinite(battery.current_a) else -1
         remaining = int(round(battery.remaining * 100)) if battery and battery.remaining is not None else -1
         errors = sum(ep.stats.bad for ep in vehicle.router.endpoints)
@@ -151,7 +150,8 @@ def register_reports(telemetry: Telemetry, vehicle: "Vehicle") -> None:
         battery = vehicle.battery
         if battery is None:
             return None
-        voltages = [min(int(battery.voltage_v * 1000), _UINT16_MAX - 1)] + [_UINT16_MAX] * 9
+        known = math.isfinite(battery.voltage_v)
+        voltages = [min(int(battery.voltage_v * 1000), _UINT16_MAX - 1) if known else _UINT16_MAX] + [_UINT16_MAX] * 9
         current_ca = int(battery.current_a * 100) if math.isfinite(battery.current_a) else -1
         consumed = int(battery.consumed_mah) if math.isfinite(battery.consumed_mah) else -1
         remaining = int(round(battery.remaining * 100)) if battery.remaining is not None else -1
@@ -209,7 +209,3 @@ def register_reports(telemetry: Telemetry, vehicle: "Vehicle") -> None:
     ):
         telemetry.add_builder(name, builder)
 
-
-def wall_clock_unix_s() -> float:
-    """The host's UNIX time (used once, to anchor SYSTEM_TIME)."""
-    return time.time()

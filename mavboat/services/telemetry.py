@@ -64,7 +64,6 @@ class Telemetry:
         self._ids: dict[int, str] = {}
         self._next_due: dict[tuple[int, str], float] = {}
         self._earliest_due_s = 0.0
-        self._now_s = 0.0
         router.subscribe("REQUEST_DATA_STREAM", self._on_request_data_stream)
         commands.register(mavlink.MAV_CMD_SET_MESSAGE_INTERVAL, self._set_message_interval)
         commands.register(mavlink.MAV_CMD_REQUEST_MESSAGE, self._request_message)
@@ -92,7 +91,6 @@ class Telemetry:
 
     def update(self, now_s: float) -> None:
         """Send everything due at ``now_s``; each message is built at most once per call."""
-        self._now_s = now_s
         if now_s + 1e-9 < self._earliest_due_s:
             return
         earliest = math.inf
@@ -137,8 +135,8 @@ class Telemetry:
         name = self._ids.get(int(msg_id))
         if name is None:
             return CommandResult(mavlink.MAV_RESULT_UNSUPPORTED)
-        if name in _ALWAYS_ON and interval_us < 0:
-            return CommandResult(mavlink.MAV_RESULT_DENIED, f"{name} cannot be switched off")
+        if name in _ALWAYS_ON and not 0 <= interval_us <= 1e6:
+            return CommandResult(mavlink.MAV_RESULT_DENIED, f"{name} must stay at 1 Hz or faster")
         if interval_us < 0:
             self.set_interval(request.endpoint, name, 0.0)
         elif interval_us == 0:
