@@ -28,10 +28,10 @@ EXAMPLE = ROOT / "mission" / "examples" / "lake_vicchio.waypoints"
 NAMES = {1: "A", 2: "B", 3: "C", 4: "D"}
 
 
-def sail(nav_type: int, scenario: Scenario, limit_s: float) -> dict:
+def sail(nav_type: int, scenario: Scenario, limit_s: float, params: dict[str, float]) -> dict:
     """Sail the mission once; return what truth says about it."""
     with tempfile.TemporaryDirectory() as state_dir:
-        loop = ClosedLoop(Path(state_dir), scenario=scenario, params={"NAV_TYPE": nav_type})
+        loop = ClosedLoop(Path(state_dir), scenario=scenario, params={**params, "NAV_TYPE": nav_type})
         mission = load_mission_file(EXAMPLE).mission
         loop.vehicle.mission_service.replace(mission)
         loop.wait_ready()
@@ -102,11 +102,14 @@ def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--scenario", type=Path, default=None, help="scenario TOML (default: calm water)")
     parser.add_argument("--limit", type=float, default=1500.0, help="simulated seconds allowed per run")
+    parser.add_argument("--param", action="append", default=[], metavar="NAME=VALUE",
+                        help="a vehicle parameter for both runs, e.g. COMPASS_OFS_X=-120 (a calibration)")
     args = parser.parse_args(argv)
+    params = {name: float(value) for name, value in (item.split("=", 1) for item in args.param)}
     scenario = load_scenario(args.scenario) if args.scenario else Scenario.default()
     print(f"Lake Vicchio mission, 5 cycles, hold 5 s, radius 2 m; scenario {args.scenario or 'calm (default)'}")
-    default = sail(0, scenario, args.limit)
-    seed = sail(1, scenario, args.limit)
+    default = sail(0, scenario, args.limit, params)
+    seed = sail(1, scenario, args.limit, params)
     report("default", default)
     report("seed", seed)
     if default["cycles_s"] and seed["cycles_s"]:
