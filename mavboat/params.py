@@ -260,7 +260,9 @@ class ParamStore:
             return []
         try:
             text = self.path.read_text(encoding="utf-8")
-        except (OSError, UnicodeDecodeError) as exc:
+        except UnicodeDecodeError:
+            return [f"{self.path}: not a text file; defaults used, the file kept as {self._keep_aside()}"]
+        except OSError as exc:
             return [f"{self.path}: unreadable ({exc}); defaults used"]
         values, problems = parse_param_text(text, str(self.path))
         for name, value in values.items():
@@ -272,8 +274,17 @@ class ParamStore:
             except ParamError as exc:
                 problems.append(f"{self.path}: {exc}")
         if problems:
-            logger.warning("parameter file problems: %s", "; ".join(problems))
+            kept = self._keep_aside()
+            logger.warning("parameter file problems: %s; the file is kept as %s", "; ".join(problems), kept)
         return problems
+
+    def _keep_aside(self) -> Path:
+        """Copy a file that did not load cleanly to ``params.parm.badN``: the next save rewrites it."""
+        number = 1
+        while (aside := self.path.with_name(f"{self.path.name}.bad{number}")).exists():
+            number += 1
+        self._write(aside, self.path.read_bytes())
+        return aside
 
 
 def ensure_dir(path: Path) -> Path:

@@ -88,3 +88,14 @@ def test_store_persists_and_reports_unknown_and_bad_values(tmp_path):
     problems = store.load_into(third)
     assert third["WP_RADIUS"] == 9.0 and third["FS_ACTION"] == 2
     assert any("GONE" in p for p in problems) and any("FS_ACTION" in p for p in problems)
+    # the file as it was is kept beside, so the next save loses nothing of it
+    assert (tmp_path / "params.parm.bad1").read_text() == "WP_RADIUS 9\nGONE 1\nFS_ACTION 7\n"
+
+
+def test_a_garbage_parameter_file_is_kept_aside_and_defaults_used(tmp_path):
+    (tmp_path / "params.parm").write_bytes(b"\xff\xfe\x00garbage\x80")
+    reg = registry()
+    problems = ParamStore(tmp_path, atomic_write_bytes).load_into(reg)
+    assert problems and "not a text file" in problems[0]
+    assert reg["WP_RADIUS"] == 2.0
+    assert (tmp_path / "params.parm.bad1").read_bytes() == b"\xff\xfe\x00garbage\x80"
