@@ -22,7 +22,9 @@ PARAMS = (
     ParamSpec("CRUISE_THROTTLE", ParamType.REAL32, 59.0, 1.0, 100.0, "%", "Throttle that gives CRUISE_SPEED"),
     ParamSpec("SPEED_P", ParamType.REAL32, 0.2, 0.0, 5.0, "1/(m/s)", "Speed error to throttle gain"),
     ParamSpec("SPEED_I", ParamType.REAL32, 0.2, 0.0, 5.0, "1/m", "Speed error integral gain"),
-    ParamSpec("SPEED_IMAX", ParamType.REAL32, 30.0, 0.0, 100.0, "%", "Limit of the speed integral term"),
+    # 10 % covers the battery's sag (about 7 % more throttle at 20 % charge) without the 26 %
+    # overshoot that 30 % gave after every waypoint (measured in the closed loop).
+    ParamSpec("SPEED_IMAX", ParamType.REAL32, 10.0, 0.0, 100.0, "%", "Limit of the speed integral term"),
     ParamSpec("SEED_SPD_P", ParamType.REAL32, 5.0, 0.0, 100.0, "unit/(km/h)", "Seed speed PID: gain, ESC servo units per km/h"),
     ParamSpec("SEED_SPD_I", ParamType.REAL32, 0.0, 0.0, 100.0, "unit/km", "Seed speed PID: integral gain"),
     ParamSpec("SEED_SPD_D", ParamType.REAL32, 0.0, 0.0, 100.0, "unit*h/km", "Seed speed PID: derivative gain"),
