@@ -7,6 +7,7 @@ cycles, RTL) is uploaded as a user would; what the boat really does is read from
 from __future__ import annotations
 
 import math
+import signal
 import time
 from collections.abc import Iterator
 from pathlib import Path
@@ -212,3 +213,32 @@ def test_mavsdk_mission_raw_round_trip_start_progress_and_clear(tmp_path: Path) 
         sdk.destroy()
         configuration.destroy()
         boat.stop()
+
+
+def test_sigkill_mid_upload_keeps_the_last_complete_mission(tmp_path: Path) -> None:
+    """Kill the vehicle with SIGKILL half-way through an upload: on restart the old mission is there."""
+    import dataclasses
+
+    complete = lake_vicchio()
+    boat, client = listening_boat(tmp_path, speedup=2.0)
+    try:
+        assert client.upload_mission(complete) == mavlink.MAV_MISSION_ACCEPTED
+        longer = complete + [dataclasses.replace(complete[1], param1=30.0)] * 4
+        client.conn.mav.mission_count_send(1, 1, len(longer), mavlink.MAV_MISSION_TYPE_MISSION)
+        for _ in range(5):  # send the first five items of the new one, then kill
+            request = client.wait_for(["MISSION_REQUEST_INT"], 5.0, "a mission request", client.is_addressed)
+            item = longer[request.seq]
+            client.conn.mav.mission_item_int_send(
+                1, 1, request.seq, item.frame, item.command, 0, 1, item.param1, item.param2, item.param3,
+                item.param4, item.x, item.y, item.z, mavlink.MAV_MISSION_TYPE_MISSION)
+    finally:
+        boat.stop(signal.SIGKILL)  # the vehicle alone: its simulator dies with it
+        client.conn.close()
+    again, client = listening_boat(tmp_path, speedup=2.0)
+    try:
+        back = client.download_mission()
+        assert len(back) == len(complete)
+        assert [(i.command, i.x, i.y, i.param1) for i in back[1:]] == [(i.command, i.x, i.y, i.param1) for i in complete[1:]]
+    finally:
+        again.stop()
+        client.conn.close()
