@@ -3,13 +3,13 @@
 Both run in the same scenario with the same seed, in the in-process closed loop (the real
 simulator and vehicle, no UDP). From the simulator's truth: time per A-B-C-D cycle, how far
 each waypoint was missed (closest true approach while it was the target), cross-track error
-along the legs; the ratios seed / default are printed beside them.
+along the legs, both with the functions of ``mavboat.metrics`` (the same figures as
+``mavboat plot``); the ratios seed / default are printed beside them.
 """
 
 from __future__ import annotations
 
 import argparse
-import math
 import statistics
 import sys
 import tempfile
@@ -18,8 +18,10 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
+import numpy as np  # noqa: E402
+
 from mission.files import load_mission_file  # noqa: E402
-from mission.geodesy import GeoPoint, LocalFrame, distance_m  # noqa: E402
+from mavboat.metrics import cross_track_m, distance_to_m, max_abs, rms  # noqa: E402
 from mavboat.modes import ModeNumber  # noqa: E402
 from sitl.scenario import Scenario, load_scenario  # noqa: E402
 from tests.closed_loop import ClosedLoop  # noqa: E402
@@ -38,8 +40,9 @@ def sail(nav_type: int, scenario: Scenario, limit_s: float, params: dict[str, fl
         loop.arm()
         loop.vehicle.set_mode(ModeNumber.AUTO, "benchmark")
         reached: list[tuple[float, int]] = []
-        closest: dict[tuple[int, int], float] = {}
-        cross_track: list[float] = []
+        # per leg (cycle, seq): its origin and target, and the true positions while it ran
+        legs: dict[tuple[int, int], tuple] = {}
+        samples: dict[tuple[int, int], list[tuple[float, float]]] = {}
         state = {"cycle": 0, "last_seq": None}
         broadcast = loop.vehicle.router.broadcast
 
@@ -57,17 +60,10 @@ def sail(nav_type: int, scenario: Scenario, limit_s: float, params: dict[str, fl
             if out.current_seq == 1 and state["last_seq"] == 4:
                 state["cycle"] += 1
             state["last_seq"] = out.current_seq
-            truth = l.sim.truth()
-            here = GeoPoint(truth.lat_deg, truth.lon_deg)
             key = (state["cycle"], out.current_seq)
-            closest[key] = min(closest.get(key, math.inf), distance_m(here, out.leg.target))
-            leg = out.leg
-            frame = LocalFrame(leg.origin.lat_deg, leg.origin.lon_deg)
-            tn, te = frame.to_ne(leg.target.lat_deg, leg.target.lon_deg)
-            bn, be = frame.to_ne(here.lat_deg, here.lon_deg)
-            length = math.hypot(tn, te)
-            if length > 1.0 and 0.0 < (bn * tn + be * te) / length < length - 3.0:
-                cross_track.append((-bn * te + be * tn) / length)
+            legs.setdefault(key, (out.leg.origin, out.leg.target))
+            truth = l.sim.truth()
+            samples.setdefault(key, []).append((truth.lat_deg, truth.lon_deg))
 
         loop.observers.append(track)
         start = loop.sim.time_s
@@ -77,11 +73,17 @@ def sail(nav_type: int, scenario: Scenario, limit_s: float, params: dict[str, fl
         loop.close()
     a_times = [t for t, seq in reached if seq == 1]
     cycles = [b - a for a, b in zip(a_times, a_times[1:])]
+    closest: dict[tuple[int, int], float] = {}
+    cross_track = []
+    for key, points in sorted(samples.items()):
+        lat, lon = np.array([p[0] for p in points]), np.array([p[1] for p in points])
+        origin, target = legs[key]
+        closest[key] = float(np.nanmin(distance_to_m(lat, lon, target)))
+        cross_track.append(cross_track_m(lat, lon, origin, target))
+    cross = np.concatenate(cross_track) if cross_track else np.array([])
     misses = {NAMES[seq]: [d for (c, s), d in sorted(closest.items()) if s == seq] for seq in NAMES}
     return {"finished": finished, "duration_s": duration, "cycles_s": cycles, "misses_m": misses,
-            "cross_track_rms_m": math.sqrt(statistics.fmean(x * x for x in cross_track)) if cross_track else math.nan,
-            "cross_track_max_m": max((abs(x) for x in cross_track), default=math.nan),
-            "reached": len(reached)}
+            "cross_track_rms_m": rms(cross), "cross_track_max_m": max_abs(cross), "reached": len(reached)}
 
 
 def report(label: str, result: dict) -> None:
