@@ -11,6 +11,9 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import Generic, TypeVar
+
+T = TypeVar("T")
 
 
 @dataclass(frozen=True)
@@ -85,3 +88,26 @@ class Pid:
         self._last_error = error
         self._last_measurement = measurement
         return PidTerms(setpoint, measurement, error, p, self._integral, d, feed_forward, output, output != raw)
+
+
+class SampleHold(Generic[T]):
+    """A fixed sample time on a faster loop: recompute once per period, hold the output between.
+
+    The seed's PIDs ran every 50 ms on top of a 7-8 ms Arduino loop; its baseline does the same.
+    """
+
+    def __init__(self, period_s: float) -> None:
+        self.period_s = period_s
+        self.reset()
+
+    def reset(self) -> None:
+        """Recompute at the next call."""
+        self.held: T | None = None
+        self._next_s: float | None = None
+
+    def due(self, now_s: float) -> bool:
+        """True when a new sample is due at ``now_s`` (and the next one is then scheduled)."""
+        if self.held is not None and self._next_s is not None and now_s + 1e-9 < self._next_s:
+            return False
+        self._next_s = now_s + self.period_s
+        return True

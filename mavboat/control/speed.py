@@ -13,7 +13,8 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from mavboat.control.pid import Pid, PidGains, PidTerms
+from mavboat.control.pid import Pid, PidGains, PidTerms, SampleHold
+from mavboat.control.steering import SEED_SAMPLE_TIME_S
 from mavboat.params import ParamRegistry, ParamSpec, ParamType
 
 PARAMS = (
@@ -35,7 +36,6 @@ PARAMS = (
 
 KMH_PER_M_S = 3.6
 SEED_SERVO_RANGE = 90.0  # ESC servo value 90 (stopped) .. 180 (full), as in the thesis
-SEED_SAMPLE_TIME_S = 0.05
 
 
 @dataclass(frozen=True)
@@ -78,8 +78,7 @@ class SeedSpeedPid:
     def __init__(self, params: ParamRegistry) -> None:
         self._params = params
         self._pid = Pid(self._gains())
-        self._next_s: float | None = None
-        self._last: SpeedOutput | None = None
+        self._sample: SampleHold[SpeedOutput] = SampleHold(SEED_SAMPLE_TIME_S)
 
     def _gains(self) -> PidGains:
         p = self._params
@@ -92,18 +91,16 @@ class SeedSpeedPid:
 
     def reset(self) -> None:
         self._pid.reset()
-        self._next_s = None
-        self._last = None
+        self._sample.reset()
 
     def update(self, desired_m_s: float, speed_m_s: float, now_s: float) -> SpeedOutput:
-        if self._last is not None and self._next_s is not None and now_s + 1e-9 < self._next_s:
-            return self._last
-        self._next_s = now_s + SEED_SAMPLE_TIME_S
+        if not self._sample.due(now_s):
+            return self._sample.held
         self._pid.gains = self._gains()
         if not self._params["SEED_SPD_ON"]:
             fixed = self._params["SEED_THR_FIX"] / 100.0
             terms = self._pid.update(0.0, speed_m_s, 0.0, feed_forward=fixed, setpoint=desired_m_s)
         else:
             terms = self._pid.update(desired_m_s - speed_m_s, speed_m_s, SEED_SAMPLE_TIME_S, setpoint=desired_m_s)
-        self._last = SpeedOutput(terms.output if desired_m_s > 0 else 0.0, terms)
-        return self._last
+        self._sample.held = SpeedOutput(terms.output if desired_m_s > 0 else 0.0, terms)
+        return self._sample.held

@@ -17,7 +17,7 @@ import math
 from dataclasses import dataclass
 
 from mission.geodesy import wrap_pi
-from mavboat.control.pid import Pid, PidGains, PidTerms
+from mavboat.control.pid import Pid, PidGains, PidTerms, SampleHold
 from mavboat.params import ParamRegistry, ParamSpec, ParamType
 
 RUDDER_MAX_RAD = math.radians(45.0)
@@ -86,8 +86,7 @@ class SeedRudderPid:
     def __init__(self, params: ParamRegistry) -> None:
         self._params = params
         self._pid = Pid(self._gains())
-        self._next_s: float | None = None
-        self._last: SteeringOutput | None = None
+        self._sample: SampleHold[SteeringOutput] = SampleHold(SEED_SAMPLE_TIME_S)
 
     def _gains(self) -> PidGains:
         p = self._params
@@ -99,18 +98,16 @@ class SeedRudderPid:
 
     def reset(self) -> None:
         self._pid.reset()
-        self._next_s = None
-        self._last = None
+        self._sample.reset()
 
     def update(self, desired_rad: float, heading_rad: float, now_s: float) -> SteeringOutput:
         """Recompute every 50 ms; between samples the last output holds, as on the Arduino."""
-        if self._last is not None and self._next_s is not None and now_s + 1e-9 < self._next_s:
-            return self._last
-        self._next_s = now_s + SEED_SAMPLE_TIME_S
+        if not self._sample.due(now_s):
+            return self._sample.held
         self._pid.gains = self._gains()
         error = wrap_pi(desired_rad - heading_rad)  # the seed's shortest-turn unwrapping by 360
         terms = self._pid.update(error, heading_rad, SEED_SAMPLE_TIME_S, setpoint=desired_rad)
         trim = math.radians(self._params["SEED_TRIM"])
         rudder = max(-RUDDER_MAX_RAD, min(RUDDER_MAX_RAD, terms.output + trim))
-        self._last = SteeringOutput(rudder / RUDDER_MAX_RAD, terms)
-        return self._last
+        self._sample.held = SteeringOutput(rudder / RUDDER_MAX_RAD, terms)
+        return self._sample.held

@@ -32,13 +32,12 @@ from mavboat.logs.tlog_reader import ProgressCallback, iter_tlog
 from mavboat.logs.truth import TRUTH_MESSAGE_TYPES, euler_from_quaternion
 from mavboat.mavlink import mavlink
 from mavboat.modes.base import ModeNumber
+from mavboat.pilot import PWM_CENTRE_US, PWM_HALF_RANGE_US
 
 DEFAULT_WP_RADIUS_M = 2.0
 """Acceptance radius assumed from a tlog when neither the item nor a WP_RADIUS parameter gives one."""
 _MAX_TLOG_GAP_S = 3.0
 """A tlog value older than this no longer describes the present (a gap in the telemetry)."""
-_PWM_CENTRE_US = 1500.0
-_PWM_HALF_RANGE_US = 500.0
 _NAV_COMMANDS_WITH_POSITION = {
     mavlink.MAV_CMD_NAV_WAYPOINT, mavlink.MAV_CMD_NAV_LOITER_UNLIM, mavlink.MAV_CMD_NAV_LOITER_TURNS,
     mavlink.MAV_CMD_NAV_LOITER_TIME,
@@ -408,7 +407,7 @@ def run_from_tlog(paths: Sequence[Path], name: str, progress: ProgressCallback |
         data["throttle"] = series_of("HIL_ACTUATOR_CONTROLS", 2, 1)
     elif rows_of("SERVO_OUTPUT_RAW"):
         def to_unit(pwm: np.ndarray) -> np.ndarray:
-            return np.where(pwm > 0, (pwm - _PWM_CENTRE_US) / _PWM_HALF_RANGE_US, np.nan)
+            return np.where(pwm > 0, (pwm - PWM_CENTRE_US) / PWM_HALF_RANGE_US, np.nan)
 
         data["rudder"] = series_of("SERVO_OUTPUT_RAW", 2, 0, to_unit)
         data["throttle"] = series_of("SERVO_OUTPUT_RAW", 2, 1, to_unit)

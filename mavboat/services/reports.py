@@ -6,6 +6,7 @@ import math
 from typing import TYPE_CHECKING
 
 from mavboat.mavlink import mavlink
+from mavboat.pilot import PWM_CENTRE_US, PWM_HALF_RANGE_US
 from mavboat.services.telemetry import Telemetry, cdeg_0_360, version_word
 from mavboat.state import ActuatorCommand
 
@@ -24,8 +25,6 @@ CAPABILITIES = (
     | mavlink.MAV_PROTOCOL_CAPABILITY_MISSION_RALLY
 )
 
-PWM_CENTRE_US = 1500
-PWM_HALF_RANGE_US = 500
 STEERING_SERVO = 1
 THROTTLE_SERVO = 3
 _INT16_MAX = 32767
