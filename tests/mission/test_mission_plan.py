@@ -24,13 +24,9 @@ from mission.builders import (
 from mission.errors import MissionError, MissionFileError
 from mission.geodesy import GeoPoint
 from mission.items import Mission, MissionItem, MissionSet, MissionType
-from mission.lake_vicchio import lake_vicchio_mission
+from mission.lake_vicchio import HOME, POINT_A as A, POINT_B as B, POINT_C as C, lake_vicchio_mission
 from mission.plan import parse_plan, read_plan, write_plan
 
-HOME = GeoPoint(43.936445, 11.465400)
-A = GeoPoint(43.936445, 11.465644)
-B = GeoPoint(43.936275, 11.465941)
-C = GeoPoint(43.936105, 11.465644)
 
 
 def full_set() -> MissionSet:

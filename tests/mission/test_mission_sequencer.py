@@ -34,7 +34,7 @@ from mission.events import (
 )
 from mission.geodesy import GeoPoint, LocalFrame
 from mission.items import Mission, MissionItem, MissionType
-from mission.lake_vicchio import HOLD_TIME_S, lake_vicchio_mission
+from mission.lake_vicchio import HOLD_TIME_S, HOME, POINT_A as A, POINT_B as B, POINT_C as C, POINT_D as D, lake_vicchio_mission
 from mission.legs import Leg
 from mission.sequencer import (
     MissionState,
@@ -45,11 +45,6 @@ from mission.sequencer import (
     SequencerOutput,
 )
 
-HOME = GeoPoint(43.936445, 11.465400)
-A = GeoPoint(43.936445, 11.465644)
-B = GeoPoint(43.936275, 11.465941)
-C = GeoPoint(43.936105, 11.465644)
-D = GeoPoint(43.936275, 11.465347)
 OFFSHORE = GeoPoint(43.9365, 11.4652)
 
 

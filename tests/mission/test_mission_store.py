@@ -16,10 +16,9 @@ from mission import store as store_module
 from mission.builders import do_jump_item, home_item, rally_item, waypoint_item
 from mission.geodesy import GeoPoint
 from mission.items import Mission, MissionType
-from mission.lake_vicchio import lake_vicchio_mission
+from mission.lake_vicchio import HOME, lake_vicchio_mission
 from mission.store import MissionStore, atomic_write_bytes, encode_mission
 
-HOME = GeoPoint(43.936445, 11.465400)
 KILL_ROUNDS = 50
 
 

@@ -26,12 +26,9 @@ from mission.builders import (
 from mission.errors import MissionError, MissionFileError
 from mission.geodesy import GeoPoint
 from mission.items import Mission, MissionItem, MissionType
-from mission.lake_vicchio import lake_vicchio_mission
+from mission.lake_vicchio import HOME, POINT_A as A, POINT_B as B, lake_vicchio_mission
 from mission.wpl import parse_wpl, read_wpl, write_wpl
 
-HOME = GeoPoint(43.936445, 11.465400)
-A = GeoPoint(43.936445, 11.465644)
-B = GeoPoint(43.936275, 11.465941)
 
 
 def test_the_seed_mission_round_trips() -> None:
