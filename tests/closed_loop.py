@@ -15,6 +15,7 @@ from mavboat.clock import SimClock
 from mavboat.hal.sitl import HilBackend
 from mavboat.link.endpoint import Endpoint
 from mavboat.link.router import Router
+from mavboat.link.wire import FrameEncoder
 from mavboat.mavlink import DIALECT, mavlink, mavutil
 from mavboat.vehicle import Vehicle, VehicleConfig
 from sitl.hil import commands_from_controls, sensor_messages
@@ -23,16 +24,23 @@ from sitl.simulation import Simulation
 
 
 class _Wire:
-    """Stands for the HIL socket: keeps what the vehicle sends."""
+    """Stands for the HIL socket: keeps the frames the vehicle sends."""
 
     fd = None
     url = "in-process"
 
     def __init__(self) -> None:
-        self.sent: list = []
+        self.sent: list[bytes] = []
+        self.encoder = FrameEncoder(1, 1)
+        self._parser = mavlink.MAVLink(None)
 
-    def send(self, msg) -> None:
-        self.sent.append(msg)
+    def send(self, packet: bytes) -> None:
+        self.sent.append(packet)
+
+    def last_reply(self) -> mavlink.MAVLink_message:
+        """The last frame sent, decoded by pymavlink (an independent check of the encoder)."""
+        (reply,) = self._parser.parse_buffer(self.sent[-1])
+        return reply
 
     def receive(self) -> list:
         return []
@@ -45,8 +53,10 @@ class ClosedLoop:
     """A Simulation and a Vehicle in lockstep, with a loopback ground-station port."""
 
     def __init__(self, state_dir, scenario: Scenario | None = None, seed: int | None = 1,
-                 params: dict[str, float] | None = None) -> None:
+                 params: dict[str, float] | None = None, frame_steps: int = 1) -> None:
         self.sim = Simulation(scenario or Scenario.default(), seed=seed)
+        self.frame_steps = frame_steps
+        self._command = (0.0, 0.0)
         self.wire = _Wire()
         self.backend = HilBackend(self.wire)
         self.gcs_endpoint = Endpoint.open("udpin:127.0.0.1:0", 1, 1, 0, allow_any_port=True)
@@ -80,13 +90,25 @@ class ClosedLoop:
         return [text for _, text in self.announced]
 
     def step(self) -> None:
-        """One physics step: sensors to the vehicle, its answer back to the physics."""
-        events = [e for e in (self.backend.convert(m) for m in sensor_messages(self.sim)) if e is not None]
+        """One lockstep frame of ``frame_steps`` physics steps, as ``python -m sitl`` runs it.
+
+        The frame's sensor messages reach the vehicle together; its answer drives the frame's
+        last step and is held through the next frame's earlier ones.
+        """
+        messages = []
+        for index in range(self.frame_steps):
+            if index:
+                self._physics_step()
+            messages += sensor_messages(self.sim)
+        events = [e for e in (self.backend.convert(m.get_msgId(), m) for m in messages) if e is not None]
         self.vehicle.on_events(events)
-        reply = self.wire.sent[-1]
+        reply = self.wire.last_reply()
         self.wire.sent.clear()
-        rudder, throttle = commands_from_controls(list(reply.controls))
-        self.sim.step(rudder, throttle)
+        self._command = commands_from_controls(list(reply.controls))
+        self._physics_step()
+
+    def _physics_step(self) -> None:
+        self.sim.step(*self._command)
         for observer in self.observers:
             observer(self)
 

@@ -12,7 +12,9 @@ import errno
 import logging
 import math
 import socket
+from operator import attrgetter
 
+from mavboat.link.wire import FrameEncoder, FrameSplitter, PayloadLayout, layouts_for
 from mavboat.mavlink import mavlink
 from mavboat.state import ActuatorCommand, BatteryState, GpsFix, ImuSample, RcInput
 from mavboat.hal.base import SensorEvent
@@ -25,6 +27,10 @@ RUDDER_CONTROL_INDEX = 2
 THROTTLE_CONTROL_INDEX = 3
 _LOCKSTEP_FLAG = 1
 _UINT16_MAX = 65535
+_HIL_SENSOR = mavlink.MAVLINK_MSG_ID_HIL_SENSOR
+_HIL_GPS = mavlink.MAVLINK_MSG_ID_HIL_GPS
+_HIL_RC_INPUTS_RAW = mavlink.MAVLINK_MSG_ID_HIL_RC_INPUTS_RAW
+_BATTERY_STATUS = mavlink.MAVLINK_MSG_ID_BATTERY_STATUS
 
 
 def imu_from_hil(msg: mavlink.MAVLink_message) -> ImuSample:
@@ -54,10 +60,12 @@ def gps_from_hil(msg: mavlink.MAVLink_message) -> GpsFix:
     )
 
 
+_RC_CHANNELS = attrgetter(*(f"chan{i}_raw" for i in range(1, 13)))
+
+
 def rc_from_hil(msg: mavlink.MAVLink_message) -> RcInput:
     """HIL_RC_INPUTS_RAW as an RcInput (12 channels)."""
-    channels = tuple(int(getattr(msg, f"chan{i}_raw")) for i in range(1, 13))
-    return RcInput(time_s=msg.time_usec * 1e-6, channels_us=channels, rssi=msg.rssi)
+    return RcInput(time_s=msg.time_usec * 1e-6, channels_us=_RC_CHANNELS(msg), rssi=msg.rssi)
 
 
 def battery_from_status(msg: mavlink.MAVLink_message, now_s: float) -> BatteryState:
@@ -70,12 +78,24 @@ def battery_from_status(msg: mavlink.MAVLink_message, now_s: float) -> BatterySt
     return BatteryState(now_s, voltage_v, current_a, consumed, remaining)
 
 
-class HilLink:
-    """The vehicle's end of the HIL link: a UDP socket on loopback and a bare MAVLink parser.
+HIL_MESSAGES = (
+    mavlink.MAVLink_hil_sensor_message,
+    mavlink.MAVLink_hil_gps_message,
+    mavlink.MAVLink_hil_rc_inputs_raw_message,
+    mavlink.MAVLink_battery_status_message,
+)
+"""What the simulator sends on the HIL link."""
+HIL_LAYOUTS = layouts_for(HIL_MESSAGES)
+ACTUATOR_LAYOUT = PayloadLayout(mavlink.MAVLink_hil_actuator_controls_message)
+"""What the vehicle answers each lockstep frame with."""
 
-    The simulator's frames arrive as one datagram each; parsing a datagram in one
-    ``parse_buffer`` call, without pymavlink's connection bookkeeping, keeps the lockstep
-    hot path short. Replies go to whoever sent the last datagram.
+
+class HilLink:
+    """The vehicle's end of the HIL link: a UDP socket on loopback, cut into checked MAVLink frames.
+
+    The simulator's frames arrive as one datagram each; a ``FrameSplitter`` takes them apart
+    without pymavlink's byte-by-byte parser, which keeps the lockstep hot path short.
+    Replies go to whoever sent the last datagram.
     """
 
     def __init__(self, sysid: int, compid: int, host: str = "127.0.0.1", port: int = 0) -> None:
@@ -86,11 +106,10 @@ class HilLink:
             self._sock.close()
             raise
         self._sock.setblocking(False)
-        self._mav = mavlink.MAVLink(None, srcSystem=sysid, srcComponent=compid)
-        self._mav.robust_parsing = True
+        self.encoder = FrameEncoder(sysid, compid)
+        self.splitter = FrameSplitter(HIL_LAYOUTS)
         self._peer: tuple[str, int] | None = None
         self.url = f"udpin:{host}:{self.local_port}"
-        self.bad = 0
 
     @property
     def fd(self) -> int:
@@ -100,35 +119,30 @@ class HilLink:
     def local_port(self) -> int:
         return self._sock.getsockname()[1]
 
-    def receive(self) -> list[mavlink.MAVLink_message]:
-        """Every message of every waiting datagram; malformed bytes are counted and skipped."""
-        messages: list[mavlink.MAVLink_message] = []
+    @property
+    def bad(self) -> int:
+        """Skipped runs of bytes that were no good frame of a HIL message."""
+        return self.splitter.counts.bad + self.splitter.counts.unknown
+
+    def receive(self) -> list[tuple[int, bytes, bytes]]:
+        """``(msgid, frame, payload)`` of every good frame of every waiting datagram."""
+        frames: list[tuple[int, bytes, bytes]] = []
         while True:
             try:
                 data, self._peer = self._sock.recvfrom(65535)
             except (BlockingIOError, InterruptedError):
-                return messages
+                return frames
             except OSError as exc:
                 if exc.errno == errno.ECONNREFUSED:
                     continue
                 raise
-            try:
-                parsed = self._mav.parse_buffer(data) or []
-            except Exception as exc:  # hostile bytes must not end the loop
-                self.bad += 1
-                logger.debug("undecodable HIL datagram: %s", exc)
-                continue
-            for msg in parsed:
-                if msg.get_type() == "BAD_DATA":
-                    self.bad += 1
-                else:
-                    messages.append(msg)
+            frames += self.splitter.frames(data)
 
-    def send(self, msg: mavlink.MAVLink_message) -> None:
-        """Send ``msg`` to the simulator (nothing until it has spoken)."""
+    def send(self, packet: bytes) -> None:
+        """Send a frame to the simulator (nothing until it has spoken)."""
         if self._peer is not None:
             try:
-                self._sock.sendto(msg.pack(self._mav), self._peer)
+                self._sock.sendto(packet, self._peer)
             except OSError as exc:
                 logger.debug("HIL send failed: %s", exc)
 
@@ -143,7 +157,7 @@ class HilBackend:
         self._endpoint = endpoint
         self._pending_sensor_usec: int | None = None
         self._answered_usec = -1
-        self._last_reply: mavlink.MAVLink_message | None = None
+        self._last_reply: bytes | None = None
         self._last_time_s = 0.0
 
     @property
@@ -156,16 +170,18 @@ class HilBackend:
 
     def poll(self) -> list[SensorEvent]:
         events: list[SensorEvent] = []
-        for msg in self._endpoint.receive():
-            event = self.convert(msg)
+        for msgid, _, payload in self._endpoint.receive():
+            event = self.convert(msgid, HIL_LAYOUTS[msgid].decode(payload))
             if event is not None:
                 events.append(event)
         return events
 
-    def convert(self, msg: mavlink.MAVLink_message) -> SensorEvent | None:
-        """The sensor event a simulator message carries (None for repeats and other messages)."""
-        kind = msg.get_type()
-        if kind == "HIL_SENSOR":
+    def convert(self, msgid: int, msg) -> SensorEvent | None:
+        """The sensor event of message ``msgid`` (None for repeats and other messages).
+
+        ``msg`` has the message's fields as attributes: a decoded payload or a pymavlink message.
+        """
+        if msgid == _HIL_SENSOR:
             if msg.time_usec == self._answered_usec and self._last_reply is not None:
                 self._endpoint.send(self._last_reply)  # our answer was lost: say it again
                 return None
@@ -175,11 +191,11 @@ class HilBackend:
             self._pending_sensor_usec = msg.time_usec
             self._last_time_s = sample.time_s
             return sample
-        if kind == "HIL_GPS":
+        if msgid == _HIL_GPS:
             return gps_from_hil(msg)
-        if kind == "HIL_RC_INPUTS_RAW":
+        if msgid == _HIL_RC_INPUTS_RAW:
             return rc_from_hil(msg)
-        if kind == "BATTERY_STATUS":
+        if msgid == _BATTERY_STATUS:
             return battery_from_status(msg, self._last_time_s)
         return None
 
@@ -190,7 +206,9 @@ class HilBackend:
         controls[RUDDER_CONTROL_INDEX] = float(command.rudder)
         controls[THROTTLE_CONTROL_INDEX] = float(command.throttle)
         mode = mavlink.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED | (mavlink.MAV_MODE_FLAG_SAFETY_ARMED if armed else 0)
-        reply = mavlink.MAVLink_hil_actuator_controls_message(self._pending_sensor_usec, controls, mode, _LOCKSTEP_FLAG)
+        record = ACTUATOR_LAYOUT.record(time_usec=self._pending_sensor_usec, flags=_LOCKSTEP_FLAG,
+                                        controls=controls, mode=mode)
+        reply = self._endpoint.encoder.encode(ACTUATOR_LAYOUT, record)
         self._endpoint.send(reply)
         self._last_reply = reply
         self._answered_usec = self._pending_sensor_usec

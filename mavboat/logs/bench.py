@@ -65,7 +65,7 @@ def _sailing_vehicle(state_dir: Path, seconds: float) -> Vehicle:
     vehicle.mission_service.replace(lake_vicchio_mission())
 
     def step() -> None:
-        events = [e for e in (backend.convert(m) for m in sensor_messages(sim)) if e is not None]
+        events = [e for e in (backend.convert(m.get_msgId(), m) for m in sensor_messages(sim)) if e is not None]
         vehicle.on_events(events)
         sim.step(*commands_from_controls(list(wire.last.controls)))
 

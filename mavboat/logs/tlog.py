@@ -19,6 +19,7 @@ from __future__ import annotations
 import logging
 import struct
 import time
+from collections.abc import Sequence
 from typing import Callable
 
 from mavboat.link.endpoint import Endpoint
@@ -77,16 +78,28 @@ class TlogWriter:
             return
         try:
             packet = self._packet(msg)
-            usec = (int(round(self._unix_time_s() * 1e6)) & ~3) | (link & 3)
         except Exception:
             self._failed = True
             logger.exception("tlog: cannot log a %s; the tlog stops here (the boat goes on)", msg.get_type())
             return
-        self._buffer += _TIMESTAMP.pack(usec)
-        self._buffer += packet
-        self.records += 1
-        due = time.monotonic() - self._last_flush_wall_s >= self._flush_interval_s
-        if due or len(self._buffer) >= self._flush_bytes:
+        self.record_frames((packet,), link)
+
+    def record_frames(self, frames: Sequence[bytes], link: int) -> None:
+        """Log packets already on the wire (bytes, each one whole frame) with one timestamp; never raises."""
+        if self._failed or not frames:
+            return
+        try:
+            stamp = _TIMESTAMP.pack((int(round(self._unix_time_s() * 1e6)) & ~3) | (link & 3))
+        except Exception:
+            self._failed = True
+            logger.exception("tlog: no time to stamp a packet with; the tlog stops here (the boat goes on)")
+            return
+        buffer = self._buffer
+        for frame in frames:
+            buffer += stamp
+            buffer += frame
+        self.records += len(frames)
+        if len(buffer) >= self._flush_bytes or time.monotonic() - self._last_flush_wall_s >= self._flush_interval_s:
             self.flush()
 
     def tap(self, direction: str, endpoint: Endpoint | None, msg: mavlink.MAVLink_message) -> None:
@@ -119,7 +132,7 @@ class TlogWriter:
 class TappedLink:
     """A link (the HIL link) whose every packet in and out is also logged.
 
-    Offers what ``HilBackend`` uses of a link: ``fd``, ``url``, ``receive``, ``send``, ``close``.
+    Offers what ``HilBackend`` uses of a link: ``fd``, ``url``, ``encoder``, ``receive``, ``send``, ``close``.
     """
 
     def __init__(self, link, tlog: TlogWriter, link_in: int = LINK_SIMULATOR) -> None:
@@ -135,17 +148,21 @@ class TappedLink:
     def url(self) -> str:
         return self._link.url
 
-    def receive(self) -> list[mavlink.MAVLink_message]:
-        """The wrapped link's messages, each logged as received."""
-        messages = self._link.receive()
-        for msg in messages:
-            self._tlog.record(msg, self._link_in)
-        return messages
+    def receive(self) -> list[tuple[int, bytes, bytes]]:
+        """The wrapped link's frames ``(msgid, frame, payload)``, each logged as received."""
+        frames = self._link.receive()
+        self._tlog.record_frames([frame for _, frame, _ in frames], self._link_in)
+        return frames
 
-    def send(self, msg: mavlink.MAVLink_message) -> None:
-        """Send on the wrapped link, then log the packet as sent."""
-        self._link.send(msg)
-        self._tlog.record(msg, LINK_SENT)
+    @property
+    def encoder(self):
+        """The wrapped link's frame encoder."""
+        return self._link.encoder
+
+    def send(self, packet: bytes) -> None:
+        """Send a frame on the wrapped link, then log it as sent."""
+        self._link.send(packet)
+        self._tlog.record_frames((packet,), LINK_SENT)
 
     def close(self) -> None:
         self._link.close()

@@ -15,6 +15,7 @@ import socket
 from dataclasses import dataclass
 
 from mavboat.link.endpoint import LinkError, normalise_url
+from mavboat.link.wire import FrameSplitter, layouts_for
 from mavboat.logs.tlog import LINK_TRUTH, TlogWriter
 from mavboat.mavlink import DIALECT, mavlink, mavutil
 
@@ -22,6 +23,8 @@ logger = logging.getLogger(__name__)
 
 TRUTH_MESSAGE_TYPES = ("HIL_STATE_QUATERNION", "SIM_STATE", "SIMSTATE")
 """Messages that carry a simulator's ground truth (mavboat's sitl, PX4's, ArduPilot's SITL), best first."""
+_TRUTH_LAYOUTS = layouts_for(getattr(mavlink, f"MAVLink_{name.lower()}_message") for name in TRUTH_MESSAGE_TYPES)
+_HIL_STATE_QUATERNION = mavlink.MAVLINK_MSG_ID_HIL_STATE_QUATERNION
 
 
 @dataclass(frozen=True)
@@ -101,8 +104,7 @@ class TruthReceiver:
         self._socket = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
         self._socket.bind(("127.0.0.1", 0))
         self._socket.setblocking(False)
-        self._parser = mavlink.MAVLink(None)
-        self._parser.robust_parsing = True
+        self._splitter = FrameSplitter(_TRUTH_LAYOUTS)
         self._tlog = tlog
         self._relay = None
         if relay_url:
@@ -143,16 +145,12 @@ class TruthReceiver:
                     self._relay.write(data)
                 except OSError as exc:
                     logger.debug("truth relay: %s", exc)
-            try:
-                messages = self._parser.parse_buffer(data) or []
-            except mavlink.MAVError as exc:
-                logger.debug("undecodable truth datagram: %s", exc)
-                continue
-            for msg in messages:
-                if self._tlog is not None and msg.get_type() != "BAD_DATA":
-                    self._tlog.record(msg, LINK_TRUTH)
-                if msg.get_type() == "HIL_STATE_QUATERNION":
-                    self.latest = truth_from_hil_state(msg)
+            frames = self._splitter.frames(data)
+            if self._tlog is not None:
+                self._tlog.record_frames([frame for _, frame, _ in frames], LINK_TRUTH)
+            for msgid, _, payload in frames:
+                if msgid == _HIL_STATE_QUATERNION:
+                    self.latest = truth_from_hil_state(_TRUTH_LAYOUTS[msgid].decode(payload))
 
     def close(self) -> None:
         """Close the socket and the relay."""

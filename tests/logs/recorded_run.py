@@ -103,16 +103,16 @@ def sail_recorded(tmp_path: Path, cycles: int = 1, limit_s: float = 400.0) -> Re
     vehicle.recorders.append(observe)
     convert = loop.backend.convert
 
-    def convert_and_log(msg):
+    def convert_and_log(msgid, msg):
         recorder.tlog.record(msg, LINK_SIMULATOR)
-        return convert(msg)
+        return convert(msgid, msg)
 
     loop.backend.convert = convert_and_log
     send = loop.wire.send
 
-    def send_and_log(msg):
-        send(msg)
-        recorder.tlog.record(msg, LINK_SENT)
+    def send_and_log(packet):
+        send(packet)
+        recorder.tlog.record_frames((packet,), LINK_SENT)
 
     loop.wire.send = send_and_log
 

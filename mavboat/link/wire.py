@@ -1,0 +1,177 @@
+"""MAVLink frames straight from the bytes: split, CRC-checked, payloads unpacked into tuples.
+
+pymavlink's parser walks a buffer byte by byte and builds a full message object per frame,
+about 8 us per HIL_SENSOR; at 300 messages per simulated second on the HIL link and the
+truth stream that was a tenth of the vehicle's time. The loopback links from our own
+simulator carry a handful of known messages in whole frames, one datagram at a time, so
+this module cuts each datagram at the frame lengths, checks each CRC (with the message's
+CRC_EXTRA, by fastcrc, the C implementation pymavlink itself uses) and unpacks the payload
+of the chosen message types with their precompiled ``struct`` layout. The result carries
+pymavlink's field names, so the converters that read pymavlink messages read these too.
+Everything else, and all ground-station traffic, stays with pymavlink.
+"""
+
+from __future__ import annotations
+
+import struct
+from collections import namedtuple
+from collections.abc import Iterable, Mapping
+from dataclasses import dataclass
+
+from fastcrc.crc16 import mcrf4xx
+
+from mavboat.mavlink import mavlink
+
+MAVLINK2_MAGIC = 0xFD
+MAVLINK1_MAGIC = 0xFE
+_V2_HEADER = 10
+_V1_HEADER = 6
+_CRC_BYTES = 2
+_SIGNATURE_BYTES = 13
+_INCOMPAT_SIGNED = 0x01
+_V2_HEADER_STRUCT = struct.Struct("<BBBBBBBHB")
+"""A MAVLink 2 header: magic, length, incompat and compat flags, seq, sysid, compid, msgid low 16 / high 8 bits."""
+_V2_FIELDS = struct.Struct("<BB4xHB")
+"""After the magic byte: payload length, incompat flags, (compat, seq, sysid, compid), msgid low 16 and high 8 bits."""
+
+
+@dataclass
+class FrameCounts:
+    """What a ``FrameSplitter`` has seen: good frames, skipped garbage runs, unknown message ids."""
+
+    frames: int = 0
+    bad: int = 0
+    unknown: int = 0
+
+
+class PayloadLayout:
+    """One message type's payload: its ``struct`` layout and a namedtuple with pymavlink's field names.
+
+    Arrays (``controls[16]``, ``voltages[10]``...) come back as tuples, as pymavlink gives them.
+    """
+
+    def __init__(self, message_class: type[mavlink.MAVLink_message]) -> None:
+        self.msgid: int = message_class.id
+        self.name: str = message_class.msgname
+        self.crc_extra_byte = bytes((message_class.crc_extra,))
+        self._unpack = message_class.unpacker.unpack
+        self._pack = message_class.unpacker.pack
+        self.size: int = message_class.unpacker.size
+        self.record = namedtuple(f"{message_class.msgname.title().replace('_', '')}Payload",
+                                 message_class.ordered_fieldnames)
+        spans: list[tuple[int, int]] = []
+        start = 0
+        for length in message_class.array_lengths:
+            count = max(length, 1)
+            spans.append((start, count))
+            start += count
+        self._spans = None if all(length == 0 for length in message_class.array_lengths) else spans
+
+    def decode(self, payload: bytes) -> tuple:
+        """The fields of ``payload`` (MAVLink 2 may drop trailing zero bytes: they are put back)."""
+        if len(payload) != self.size:
+            payload = payload[: self.size].ljust(self.size, b"\0")
+        flat = self._unpack(payload)
+        if self._spans is None:
+            return self.record._make(flat)
+        return self.record._make(flat[s] if n == 1 else flat[s:s + n] for s, n in self._spans)
+
+    def encode(self, record: tuple) -> bytes:
+        """The whole payload of ``record`` (a ``self.record``; arrays as sequences of their length)."""
+        if self._spans is None:
+            return self._pack(*record)
+        flat: list = []
+        for value, (_, count) in zip(record, self._spans):
+            if count == 1:
+                flat.append(value)
+            else:
+                flat.extend(value)
+        return self._pack(*flat)
+
+
+def layouts_for(message_classes: Iterable[type[mavlink.MAVLink_message]]) -> dict[int, PayloadLayout]:
+    """The payload layouts of ``message_classes``, by message id."""
+    return {cls.id: PayloadLayout(cls) for cls in message_classes}
+
+
+class FrameSplitter:
+    """Cuts datagrams into whole, CRC-checked MAVLink 1 and 2 frames of the known message types.
+
+    Parameters
+    ----------
+    layouts : mapping of message id to PayloadLayout
+        The messages to recognise (their CRC_EXTRA checks the frames), as ``layouts_for`` makes it.
+        Frames of other ids cannot be checked: they count as ``unknown`` and the search for the
+        next frame goes on from the byte after their start, so that nothing good is skipped.
+    """
+
+    def __init__(self, layouts: Mapping[int, PayloadLayout]) -> None:
+        self.layouts = layouts
+        self.counts = FrameCounts()
+
+    def frames(self, data: bytes) -> list[tuple[int, bytes, bytes]]:
+        """``(msgid, whole frame, payload)`` for each good frame of ``data``, in order.
+
+        Bytes that do not start a frame, frames cut short by the end of the datagram and
+        frames whose CRC fails are skipped (one ``bad`` per skipped run), as a robust parser does.
+        """
+        found: list[tuple[int, bytes, bytes]] = []
+        counts = self.counts
+        layouts = self.layouts
+        position, end = 0, len(data)
+        in_garbage = False
+        while position < end:
+            magic = data[position]
+            if magic == MAVLINK2_MAGIC and position + _V2_HEADER <= end:
+                length, incompat, msgid_low, msgid_high = _V2_FIELDS.unpack_from(data, position + 1)
+                msgid = msgid_low | msgid_high << 16
+                payload_start = position + _V2_HEADER
+                frame_end = payload_start + length + (_CRC_BYTES + _SIGNATURE_BYTES if incompat & _INCOMPAT_SIGNED
+                                                      else _CRC_BYTES)
+            elif magic == MAVLINK1_MAGIC and position + _V1_HEADER <= end:
+                length, msgid = data[position + 1], data[position + 5]
+                payload_start = position + _V1_HEADER
+                frame_end = payload_start + length + _CRC_BYTES
+            else:
+                frame_end = end + 1
+            layout = layouts.get(msgid) if frame_end <= end else None
+            if layout is not None:
+                crc_end = payload_start + length
+                crc = mcrf4xx(layout.crc_extra_byte, mcrf4xx(data[position + 1:crc_end]))
+                if crc == data[crc_end] | data[crc_end + 1] << 8:
+                    in_garbage = False
+                    found.append((msgid, data[position:frame_end], data[payload_start:crc_end]))
+                    position = frame_end
+                    continue
+            elif frame_end <= end:
+                counts.unknown += 1
+                in_garbage = True
+            if not in_garbage:
+                counts.bad += 1
+                in_garbage = True
+            position += 1
+        counts.frames += len(found)
+        return found
+
+
+class FrameEncoder:
+    """Packs payloads into MAVLink 2 frames as one sender (system, component), numbering them.
+
+    The frames are the ones pymavlink's ``MAVLink.send`` makes, byte for byte (unsigned,
+    trailing zero bytes of the payload dropped but one), at a fraction of its cost.
+    """
+
+    def __init__(self, sysid: int, compid: int) -> None:
+        self.sysid = sysid
+        self.compid = compid
+        self._seq = 0
+
+    def encode(self, layout: PayloadLayout, record: tuple) -> bytes:
+        """The next frame carrying ``record`` of ``layout``'s message."""
+        payload = layout.encode(record).rstrip(b"\0") or b"\0"
+        header = _V2_HEADER_STRUCT.pack(MAVLINK2_MAGIC, len(payload), 0, 0, self._seq, self.sysid, self.compid,
+                                        layout.msgid & 0xFFFF, layout.msgid >> 16)
+        self._seq = (self._seq + 1) & 0xFF
+        body = header + payload
+        crc = mcrf4xx(layout.crc_extra_byte, mcrf4xx(body[1:]))
+        return body + crc.to_bytes(2, "little")
