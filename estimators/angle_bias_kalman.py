@@ -36,11 +36,13 @@ filterpy's per-call overhead is kept down without changing its arithmetic:
   the one before it, bit for bit; ~1150 steps at dt = 0.01 s with the seed's
   tuning), the next steps with the same time step and every channel measured
   would recompute the same prior P, gain K and posterior P, bit for bit. They
-  run through filterpy's ``predict_steadystate`` / ``update_steadystate``,
-  which compute x with the same operations and keep that K and P, so the
-  results are identical while skipping the covariance algebra. A different
-  time step or a missing measurement drops back to the full recursion from the
-  prior P the full predict would have produced.
+  skip the covariance algebra and update x alone with that K, in plain floats,
+  channel by channel: F, B, H and K are block diagonal, so each angle and bias
+  takes the same products and sums as filterpy's ``predict_steadystate`` /
+  ``update_steadystate`` would make, without numpy's per-call cost (the
+  results agree to rounding, 1e-15 rad). A different time step or a missing
+  measurement writes x back into the filter and drops back to the full
+  recursion from the prior P the full predict would have produced.
 
 ``tests/estimators`` checks S, and the whole filter, against a filterpy filter
 run the generic way (``np.linalg.inv``, full recursion every step).
@@ -168,12 +170,14 @@ class _MeasurementModel:
 class _SteadyState:
     """A time step and measurement set at whose covariance fixed point the filter sits.
 
-    ``prior_covariance`` is the P every predict with that time step produces there.
+    ``prior_covariance`` is the P every predict with that time step produces there;
+    ``gains`` holds (angle gain, bias gain) per channel, the nonzero entries of K there.
     """
 
     time_step: _TimeStepModel
     measurement: _MeasurementModel
     prior_covariance: np.ndarray
+    gains: tuple[tuple[float, float], ...]
 
 
 class AngleBiasKalman:
@@ -212,6 +216,8 @@ class AngleBiasKalman:
         self._time_step: _TimeStepModel | None = None
         self._time_steps: dict[float, _TimeStepModel] = {}
         self._measurement_models: dict[tuple[bool, ...], _MeasurementModel] = {}
+        self._variances_of: np.ndarray | None = None
+        self._variances = np.zeros(0)
         self.reset()
 
     @property
@@ -224,6 +230,7 @@ class AngleBiasKalman:
         self._filter.x = np.zeros((2 * self._n, 1))
         self._filter.P = np.zeros((2 * self._n, 2 * self._n))
         self._steady: _SteadyState | None = None
+        self._steady_state_values: list[float] | None = None
         self._pending_prior: np.ndarray | None = None
         self._cycle_start_covariance: np.ndarray | None = None
 
@@ -233,9 +240,11 @@ class AngleBiasKalman:
             raise IndexError(f"channel {channel} out of range 0..{self._n - 1}")
         if not math.isfinite(angle_rad):
             raise ValueError(f"channel {channel}: angle must be finite, got {angle_rad!r}")
-        self._filter.x[2 * channel, 0] = (
-            wrap_angle_rad(angle_rad) if self._wraps[channel] else angle_rad
-        )
+        value = wrap_angle_rad(angle_rad) if self._wraps[channel] else angle_rad
+        if self._steady_state_values is not None:
+            self._steady_state_values[2 * channel] = value
+        else:
+            self._filter.x[2 * channel, 0] = value
 
     def predict(self, rates_rad_s: np.ndarray | Sequence[float], dt_s: float) -> None:
         """Propagate every channel by its gyro rate over dt.
@@ -252,19 +261,26 @@ class AngleBiasKalman:
             raise ValueError(f"rates_rad_s must be {self._n} finite values, got {rates_rad_s!r}")
         if dt_s != self._dt_s:
             self._use_time_step(dt_s)
-        self._rates[:] = rates
         steady = self._steady
+        state = self._steady_state_values
         if (
-            steady is not None
+            state is not None
+            and steady is not None
             and self._pending_prior is None
             and steady.time_step is self._time_step
         ):
-            self._filter.predict_steadystate(u=self._rates_column)
+            step_s = steady.time_step.dt_s
+            for channel, rate in enumerate(rates):
+                row = 2 * channel
+                state[row] = (state[row] + -step_s * state[row + 1]) + step_s * rate
+            for row in self._wrap_state_rows:
+                state[row] = wrap_angle_rad(state[row])
             self._pending_prior = steady.prior_covariance
-        else:
-            self._leave_steady_state()
-            self._cycle_start_covariance = self._filter.P
-            self._filter.predict(u=self._rates_column)
+            return
+        self._leave_steady_state()
+        self._rates[:] = rates
+        self._cycle_start_covariance = self._filter.P
+        self._filter.predict(u=self._rates_column)
         self._wrap_state()
 
     def update(self, angles_rad: np.ndarray | Sequence[float]) -> None:
@@ -284,49 +300,72 @@ class AngleBiasKalman:
                 self._cycle_start_covariance = None
                 return
             model = self._measurement_model(measured)
+        steady = self._steady
+        state = self._steady_state_values
+        if (
+            state is not None
+            and self._pending_prior is not None
+            and steady is not None
+            and model is steady.measurement
+        ):
+            wraps = self._wraps
+            for channel, (angle_gain, bias_gain) in enumerate(steady.gains):
+                row = 2 * channel
+                predicted = state[row]
+                measured = angles[channel]
+                if wraps[channel]:
+                    measured = predicted + wrap_angle_rad(measured - predicted)
+                innovation = measured - predicted
+                state[row] = predicted + angle_gain * innovation
+                state[row + 1] += bias_gain * innovation
+            for row in self._wrap_state_rows:
+                state[row] = wrap_angle_rad(state[row])
+            self._pending_prior = None
+            return
+        self._leave_steady_state()
         values = model.measurement_values
         values[:] = model.pick(angles)
-        state = self._filter.x
+        filter_state = self._filter.x
         for row, channel in model.wrapping_rows:
-            predicted = state.item(2 * channel)
+            predicted = filter_state.item(2 * channel)
             values[row] = predicted + wrap_angle_rad(angles[channel] - predicted)
-        steady = self._steady
-        if self._pending_prior is not None and steady is not None and model is steady.measurement:
-            self._filter.update_steadystate(model.measurement)
-            self._pending_prior = None
-        else:
-            self._leave_steady_state()
-            prior_covariance = self._filter.P
-            self._filter.update(model.measurement, R=model.noise, H=model.matrix)
-            self._settle_if_fixed_point(model, prior_covariance)
+        prior_covariance = self._filter.P
+        self._filter.update(model.measurement, R=model.noise, H=model.matrix)
+        self._settle_if_fixed_point(model, prior_covariance)
         self._wrap_state()
 
     def angles_and_biases(self) -> tuple[list[float], list[float]]:
         """Angle (rad) and gyro-bias (rad/s) estimate per channel, as two lists of floats."""
-        state: list[float] = self._filter.x.ravel().tolist()
+        state = self._steady_state_values
+        if state is None:
+            state = self._filter.x.ravel().tolist()
         return state[0::2], state[1::2]
 
     @property
     def angles_rad(self) -> np.ndarray:
         """Angle estimate per channel, rad, shape (n,) (a copy)."""
-        angles: np.ndarray = self._filter.x[0::2, 0].copy()
-        return angles
+        angles, _ = self.angles_and_biases()
+        return np.array(angles)
 
     @property
     def biases_rad_s(self) -> np.ndarray:
         """Gyro-bias estimate per channel, rad/s, shape (n,) (a copy)."""
-        biases: np.ndarray = self._filter.x[1::2, 0].copy()
-        return biases
+        _, biases = self.angles_and_biases()
+        return np.array(biases)
 
     @property
     def angle_variances_rad2(self) -> np.ndarray:
         """Angle variance per channel (P00 of each block), rad^2, shape (n,), read-only.
 
         A view of the covariance of this step, whose values never change: the
-        filter replaces P at each step instead of writing into it.
+        filter replaces P at each step instead of writing into it (so the view of
+        the last covariance asked about is kept and handed out again while it holds).
         """
         covariance = self._filter.P if self._pending_prior is None else self._pending_prior
-        return covariance.diagonal()[0::2]
+        if covariance is not self._variances_of:
+            self._variances_of = covariance
+            self._variances = covariance.diagonal()[0::2]
+        return self._variances
 
     @property
     def bias_variances_rad2_s2(self) -> np.ndarray:
@@ -342,7 +381,7 @@ class AngleBiasKalman:
 
     @property
     def settled(self) -> bool:
-        """The covariance sits at its fixed point: steps run filterpy's steady-state calls."""
+        """The covariance sits at its fixed point: steps update the state alone, in floats."""
         return self._steady is not None
 
     def _channel_values(
@@ -414,11 +453,16 @@ class AngleBiasKalman:
             and model.row_count == self._n
             and self._filter.P.tobytes() == start.tobytes()
         ):
-            self._steady = _SteadyState(self._time_step, model, prior_covariance)
-            self._filter.H = model.matrix
+            gain = self._filter.K
+            gains = tuple((gain.item(2 * c, c), gain.item(2 * c + 1, c)) for c in range(self._n))
+            self._steady = _SteadyState(self._time_step, model, prior_covariance, gains)
+            self._steady_state_values = self._filter.x.ravel().tolist()
 
     def _leave_steady_state(self) -> None:
         """Back to the full recursion, from the prior P if a steady predict is pending."""
+        if self._steady_state_values is not None:
+            self._filter.x = np.array(self._steady_state_values).reshape(2 * self._n, 1)
+            self._steady_state_values = None
         if self._pending_prior is not None:
             self._filter.P = self._pending_prior
             self._pending_prior = None

@@ -228,8 +228,11 @@ class SeedAttitudeEstimator:
         )
 
 
-def _floats3(name: str, value: np.ndarray) -> tuple[float, float, float]:
+def _floats3(name: str, value: np.ndarray | tuple[float, float, float]) -> tuple[float, float, float]:
     """A 3-vector's components as floats; ValueError naming the input if it is not (3,)."""
+    if type(value) is tuple and len(value) == 3:
+        x, y, z = value
+        return float(x), float(y), float(z)
     if type(value) is np.ndarray and value.dtype is _FLOAT64 and value.shape == (3,):
         x, y, z = value.tolist()
         return x, y, z

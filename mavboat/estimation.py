@@ -42,8 +42,10 @@ class StateEstimator:
         self._gps: GpsFix | None = None
         self._wmm_declination_rad: float | None = None
         self._mag_offset_t = (0.0, 0.0, 0.0)
+        self._declination_in_use_rad = 0.0
         params.on_change(self._on_param)
         self._load_offsets()
+        self._choose_declination()
 
     @property
     def attitude(self):
@@ -53,9 +55,13 @@ class StateEstimator:
     @property
     def declination_rad(self) -> float:
         """Declination in use: WMM at the first fix, COMPASS_DEC when overridden, 0 until known."""
+        return self._declination_in_use_rad
+
+    def _choose_declination(self) -> None:
         if not self._params["COMPASS_AUTODEC"]:
-            return float(self._params["COMPASS_DEC"])
-        return self._wmm_declination_rad or 0.0
+            self._declination_in_use_rad = float(self._params["COMPASS_DEC"])
+        else:
+            self._declination_in_use_rad = self._wmm_declination_rad or 0.0
 
     def on_imu(self, sample: ImuSample) -> None:
         """Advance the attitude estimate by one IMU sample."""
@@ -70,13 +76,15 @@ class StateEstimator:
         offset = self._mag_offset_t
         mag_x, mag_y, mag_z = sample.mag_t
         mag = (mag_x + offset[0], mag_y + offset[1], mag_z + offset[2])
-        self._estimate = self._attitude.update(sample.accel_m_s2, sample.gyro_rad_s, mag, dt, self.declination_rad)
+        self._estimate = self._attitude.update(sample.accel_m_s2, sample.gyro_rad_s, mag, dt,
+                                               self._declination_in_use_rad)
 
     def on_gps(self, fix: GpsFix) -> None:
         """Keep the latest fix; the first good one fixes the declination."""
         self._gps = fix
         if fix.has_fix and self._wmm_declination_rad is None:
             self._wmm_declination_rad = declination_rad(fix.lat_deg, fix.lon_deg, fix.alt_m, self._year)
+            self._choose_declination()
 
     def position_ok(self, now_s: float) -> bool:
         """A 3D fix no older than GPS_TIMEOUT."""
@@ -107,3 +115,5 @@ class StateEstimator:
     def _on_param(self, name: str, value: float) -> None:
         if name.startswith("COMPASS_OFS_"):
             self._load_offsets()
+        elif name in ("COMPASS_AUTODEC", "COMPASS_DEC"):
+            self._choose_declination()
