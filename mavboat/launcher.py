@@ -16,6 +16,7 @@ import subprocess
 import sys
 import tempfile
 import time
+from collections.abc import Callable
 from dataclasses import dataclass, replace
 from pathlib import Path
 
@@ -30,6 +31,8 @@ logger = logging.getLogger(__name__)
 
 DEFAULT_OUTPUTS = ("udpout:127.0.0.1:14550", "udpout:127.0.0.1:14540")
 SITL_START_TIMEOUT_S = 20.0
+CHILD_POLL_S = 0.2
+"""Wall time between two looks at whether the simulator is still running."""
 SITL_STOP_TIMEOUT_S = 3.0
 _PR_SET_PDEATHSIG = 1
 
@@ -155,7 +158,7 @@ def run_sitl(options: SitlOptions) -> int:
         print(f"mavboat: boat {options.sysid} sailing in SITL; ground stations on "
               + ", ".join(options.outputs) + f"; logs in {recording.folder}; Ctrl-C stops",
               file=sys.stderr, flush=True)
-        stop = lambda: stopping["signal"] is not None or child.poll() is not None  # noqa: E731
+        stop = _stop_condition(stopping, child)
         vehicle.run(stop)
         while vehicle.reboot_requested and not stop():
             # MAV_CMD_PREFLIGHT_REBOOT_SHUTDOWN: a fresh vehicle, its state reloaded from --state-dir,
@@ -208,6 +211,27 @@ def _recorded_vehicle(config: VehicleConfig, clock: SimClock, backend: HilBacken
     vehicle = Vehicle(config, clock, backend, router)
     recording.attach(vehicle)
     return vehicle
+
+
+def _stop_condition(stopping: dict, child: subprocess.Popen) -> Callable[[], bool]:
+    """True once a signal came or the simulator has exited; the child is looked at every CHILD_POLL_S of wall time.
+
+    The loop asks after every lockstep frame, thousands of times a second at --speedup 0; a
+    waitpid each time would be most of the cost of asking.
+    """
+    next_poll_s = 0.0
+
+    def stop() -> bool:
+        nonlocal next_poll_s
+        if stopping["signal"] is not None:
+            return True
+        now_s = time.monotonic()
+        if now_s < next_poll_s:
+            return False
+        next_poll_s = now_s + CHILD_POLL_S
+        return child.poll() is not None
+
+    return stop
 
 
 def _wait_first_sample(hil: Endpoint, child: subprocess.Popen, stopped) -> bool:

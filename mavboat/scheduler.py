@@ -39,6 +39,7 @@ class Scheduler:
 
     tasks: list[Task] = field(default_factory=list)
     measure: bool = True
+    _earliest_due_s: float = field(default=0.0, init=False, repr=False)
 
     def add(self, name: str, rate_hz: float, fn: Callable[[float], None], budget_s: float = 0.002) -> Task:
         """Append a task to the table; order in the table is execution order."""
@@ -46,10 +47,13 @@ class Scheduler:
             raise ValueError(f"task {name!r}: rate must be positive, got {rate_hz}")
         task = Task(name, rate_hz, fn, budget_s)
         self.tasks.append(task)
+        self._earliest_due_s = 0.0
         return task
 
     def run_due(self, now_s: float) -> None:
-        """Run every task whose time has come at ``now_s``."""
+        """Run every task whose time has come at ``now_s`` (nothing to look at before the earliest is due)."""
+        if now_s + 1e-9 < self._earliest_due_s:
+            return
         for task in self.tasks:
             if now_s + 1e-9 < task.next_due_s:
                 continue
@@ -71,3 +75,4 @@ class Scheduler:
                     task.worst_s = spent
                 if spent > task.budget_s:
                     task.overruns += 1
+        self._earliest_due_s = min((task.next_due_s for task in self.tasks), default=0.0)

@@ -112,11 +112,23 @@ class VehicleConfig:
 
 @dataclass
 class LoopStats:
-    """CPU time spent in the loop, for SYS_STATUS load and the benchmark."""
+    """The process's share of a core over the last second of wall time, for SYS_STATUS load.
 
-    window_cpu_s: float = 0.0
+    Read from the process CPU clock once a second, not around each iteration: two clock
+    reads per lockstep frame were a measurable part of the loop.
+    """
+
+    window_start_cpu_s: float = field(default_factory=time.process_time)
     window_start_wall_s: float = field(default_factory=time.monotonic)
     load_permille: float = 0.0
+
+    def roll(self, wall_s: float) -> None:
+        """Close the window at ``wall_s`` (monotonic seconds) and open the next."""
+        cpu_s = time.process_time()
+        elapsed_s = wall_s - self.window_start_wall_s
+        if elapsed_s > 0.0:
+            self.load_permille = 1000.0 * (cpu_s - self.window_start_cpu_s) / elapsed_s
+        self.window_start_cpu_s, self.window_start_wall_s = cpu_s, wall_s
 
 
 class Vehicle:
@@ -535,7 +547,8 @@ class Vehicle:
             self._reset_controllers()
         if not self.armed:
             self.actuators = ActuatorCommand.safe()
-            self._reset_controllers()  # nothing winds up while the outputs are held safe
+            if setpoint.speed_m_s is not None and nav is not None:
+                self._reset_controllers()  # nothing winds up while the outputs are held safe
         else:
             self.actuators = ActuatorCommand(
                 rudder=_clamp(rudder, -1.0), throttle=_clamp(throttle, 0.0),
@@ -589,19 +602,14 @@ class Vehicle:
                 readable, _, _ = select.select(fds, [], [], wait_s)
             except InterruptedError:
                 continue
-            started = time.process_time()
             if backend_fds.intersection(readable):
                 self.on_events(self.backend.poll())
             link_ready = [fd for fd in readable if fd not in backend_fds]
             if link_ready:
                 self.router.poll(link_ready)
-            spent = time.process_time() - started
-            stats.window_cpu_s += spent
             wall = time.monotonic()
             if wall - stats.window_start_wall_s >= 1.0:
-                stats.load_permille = 1000.0 * stats.window_cpu_s / (wall - stats.window_start_wall_s)
-                stats.window_cpu_s = 0.0
-                stats.window_start_wall_s = wall
+                stats.roll(wall)
 
     def release(self) -> None:
         """Let go of the links and backend without closing them (a reboot hands them on)."""
