@@ -7,6 +7,7 @@ has elapsed on the injected clock and records overruns; nothing here sleeps.
 from __future__ import annotations
 
 import logging
+import math
 import time
 from dataclasses import dataclass, field
 from typing import Callable
@@ -54,13 +55,21 @@ class Scheduler:
         """Run every task whose time has come at ``now_s`` (nothing to look at before the earliest is due)."""
         if now_s + 1e-9 < self._earliest_due_s:
             return
+        earliest_s = math.inf
+        measure = self.measure
         for task in self.tasks:
-            if now_s + 1e-9 < task.next_due_s:
+            due_s = task.next_due_s
+            if now_s + 1e-9 < due_s:
+                if due_s < earliest_s:
+                    earliest_s = due_s
                 continue
             # Next deadline on the task's own grid, skipping missed slots.
-            missed = int((now_s - task.next_due_s) / task.period_s) if task.next_due_s else 0
-            task.next_due_s = (task.next_due_s or now_s) + (missed + 1) * task.period_s
-            started = time.perf_counter() if self.measure else 0.0
+            period_s = 1.0 / task.rate_hz
+            missed = int((now_s - due_s) / period_s) if due_s else 0
+            due_s = task.next_due_s = (due_s or now_s) + (missed + 1) * period_s
+            if due_s < earliest_s:
+                earliest_s = due_s
+            started = time.perf_counter() if measure else 0.0
             try:
                 task.fn(now_s)
             except Exception:
@@ -69,10 +78,10 @@ class Scheduler:
                 if task.failures == 1 or task.failures % 1000 == 0:
                     logger.exception("task %s failed (%d times)", task.name, task.failures)
             task.runs += 1
-            if self.measure:
+            if measure:
                 spent = time.perf_counter() - started
                 if spent > task.worst_s:
                     task.worst_s = spent
                 if spent > task.budget_s:
                     task.overruns += 1
-        self._earliest_due_s = min((task.next_due_s for task in self.tasks), default=0.0)
+        self._earliest_due_s = earliest_s if self.tasks else 0.0

@@ -73,8 +73,8 @@ class PayloadLayout:
             payload = payload[: self.size].ljust(self.size, b"\0")
         flat = self._unpack(payload)
         if self._spans is None:
-            return self.record._make(flat)
-        return self.record._make(flat[s] if n == 1 else flat[s:s + n] for s, n in self._spans)
+            return tuple.__new__(self.record, flat)
+        return tuple.__new__(self.record, [flat[s] if n == 1 else flat[s:s + n] for s, n in self._spans])
 
     def encode(self, record: tuple) -> bytes:
         """The whole payload of ``record`` (a ``self.record``; arrays as sequences of their length)."""
