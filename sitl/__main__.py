@@ -16,6 +16,7 @@ from typing import NoReturn
 from sitl.hil import DEFAULT_FRAME_STEPS, HilRunner, StopRequested, open_link
 from sitl.scenario import DEFAULT_SCENARIO_PATH, Scenario, ScenarioError, load_scenario, parse_scenario
 from sitl.simulation import Simulation
+from sitl.udp_link import UdpLink
 
 logger = logging.getLogger("sitl")
 
@@ -27,7 +28,8 @@ class _OneLineParser(argparse.ArgumentParser):
 
 def _parser() -> argparse.ArgumentParser:
     parser = _OneLineParser(prog="sitl", description="mavboat physics process (PX4 HIL MAVLink, lockstep).")
-    parser.add_argument("--connect", required=True, metavar="URL", help="pymavlink URL of the vehicle's HIL port")
+    parser.add_argument("--connect", required=True, metavar="URL",
+                        help="the vehicle's HIL port: udpout:HOST:PORT or udpin:HOST:PORT")
     parser.add_argument("--truth", metavar="URL", help="pymavlink URL for ground truth (HIL_STATE_QUATERNION)")
     parser.add_argument("--scenario", metavar="FILE", help=f"scenario TOML (default {DEFAULT_SCENARIO_PATH.name})")
     parser.add_argument("--home", metavar="LAT,LON,ALT,HEADING", help="start pose overriding [start] (deg, m)")
@@ -86,7 +88,7 @@ def main(argv: list[str] | None = None) -> int:
     links = []
     try:
         try:
-            vehicle = open_link(args.connect, args.sysid)
+            vehicle = UdpLink.open(args.connect)
             links.append(vehicle)
             truth = open_link(args.truth, args.sysid) if args.truth else None
             if truth is not None:
@@ -96,7 +98,7 @@ def main(argv: list[str] | None = None) -> int:
         sim = Simulation(scenario, seed=args.seed)
         seed = scenario.seed if args.seed is None else args.seed
         logger.info("HIL on %s, seed %d, speedup %g", args.connect, seed, args.speedup)
-        HilRunner(sim, vehicle, truth, args.speedup, frame_steps=args.frame_steps).run()
+        HilRunner(sim, vehicle, truth, args.speedup, args.sysid, frame_steps=args.frame_steps).run()
     except (StopRequested, KeyboardInterrupt):
         return 0
     finally:

@@ -43,7 +43,7 @@ class BatteryParams:
     two in parallel, plus about 6 mOhm of leads and connectors."""
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, slots=True)
 class BatteryReading:
     """What a battery monitor reports."""
 

@@ -54,7 +54,7 @@ class GpsParams:
         return after_start and before_end
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, slots=True)
 class GpsReading:
     """One fix, as the receiver reports it (NaN where a no-fix report has no value)."""
 

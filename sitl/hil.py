@@ -12,6 +12,11 @@ after each 0.5 s of silence, so the vehicle may start before or after the simula
 rudder (-1..1, + turns to starboard), controls[3] the throttle (0..1). After the step,
 HIL_STATE_QUATERNION and SIM_STATE go to the optional truth endpoint at 25 Hz.
 
+The vehicle link is a bare UDP socket (sitl.udp_link: udpout or udpin URLs) and the
+truth link any pymavlink connection. Frames are written by sitl.mavlink_wire, byte for
+byte as pymavlink packs them, each link numbering its frames 0..255 as MAVLink.send does
+(a re-sent frame repeats its numbers).
+
 Pacing (speedup X > 0) holds sim time / X against wall time from one origin, so it does
 not drift; the origin is set at the first answered step and again after the vehicle has
 stalled (a re-send), so that a pause is not followed by a burst.
@@ -20,7 +25,8 @@ stalled (a re-send), so that a pause is not followed by a burst.
 import math
 import os
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
+from typing import Protocol
 
 os.environ["MAVLINK20"] = "1"
 
@@ -28,6 +34,7 @@ from pymavlink import mavutil  # noqa: E402  (MAVLINK20 must be set first)
 from pymavlink.dialects.v20 import ardupilotmega as mavlink  # noqa: E402
 
 from sitl import hil_messages  # noqa: E402
+from sitl.mavlink_wire import Fields, MessageClass, Mavlink2Writer, frames_in, padded_payload  # noqa: E402
 from sitl.simulation import GPS_PERIOD_STEPS, Simulation  # noqa: E402
 
 SITL_COMPONENT_ID = mavlink.MAV_COMP_ID_USER1
@@ -45,9 +52,37 @@ TRUTH_PERIOD_STEPS = 4
 RUDDER_CONTROL_INDEX = 2
 THROTTLE_CONTROL_INDEX = 3
 
+Payload = tuple[MessageClass, Fields]
+"""One message to send: its pymavlink class and its payload fields (wire order, flat)."""
+_ACTUATOR_CONTROLS = mavlink.MAVLink_hil_actuator_controls_message
+_ACTUATOR_CONTROLS_CRC_EXTRAS = {_ACTUATOR_CONTROLS.id: _ACTUATOR_CONTROLS.crc_extra}
+# HIL_ACTUATOR_CONTROLS in wire order: time_usec, flags, controls[16], mode.
+_ACTUATOR_TIME_USEC = 0
+_ACTUATOR_CONTROLS_FIELDS = slice(2, 18)
+
 
 class StopRequested(Exception):
     """Raised (from a signal handler) to end the loop cleanly."""
+
+
+class VehicleLink(Protocol):
+    """Whole datagrams to and from the vehicle (sitl.udp_link.UdpLink on a real run)."""
+
+    def send(self, datagram: bytes) -> None:
+        """Send one datagram (dropped if it cannot go)."""
+
+    def receive(self) -> bytes | None:
+        """The next waiting datagram, or None."""
+
+    def wait(self, timeout_s: float) -> None:
+        """Block until a datagram waits or timeout_s has passed."""
+
+
+class TruthLink(Protocol):
+    """Where ground truth goes: any pymavlink connection (its write takes raw bytes)."""
+
+    def write(self, buf: bytes) -> object:
+        """Send raw bytes."""
 
 
 def time_usec(time_s: float) -> int:
@@ -55,52 +90,91 @@ def time_usec(time_s: float) -> int:
     return round(time_s * 1e6)
 
 
-def sensor_messages(sim: Simulation) -> list[mavlink.MAVLink_message]:
+def sensor_payloads(sim: Simulation) -> list[Payload]:
     """The messages for the vehicle at the current step, in sending order (HIL_SENSOR last)."""
     stamp = time_usec(sim.time_s)
-    messages: list[mavlink.MAVLink_message] = []
+    step = sim.step_index
+    payloads: list[Payload] = []
     gps = sim.gps()
     if gps is not None:
-        messages.append(hil_messages.hil_gps(gps, stamp))
-    if sim.step_index % RC_PERIOD_STEPS == 0:
+        payloads.append((mavlink.MAVLink_hil_gps_message, hil_messages.hil_gps_fields(gps, stamp)))
+    if step % RC_PERIOD_STEPS == 0:
         rc = sim.rc()
         if rc is not None:
-            messages.append(hil_messages.hil_rc_inputs_raw(rc, stamp))
-    if sim.step_index % BATTERY_PERIOD_STEPS == 0:
-        messages.append(hil_messages.battery_status(sim.battery()))
-    messages.append(hil_messages.hil_sensor(sim.imu(), stamp))
-    return messages
+            rc_fields = hil_messages.hil_rc_inputs_raw_fields(rc, stamp)
+            payloads.append((mavlink.MAVLink_hil_rc_inputs_raw_message, rc_fields))
+    if step % BATTERY_PERIOD_STEPS == 0:
+        payloads.append((mavlink.MAVLink_battery_status_message, hil_messages.battery_status_fields(sim.battery())))
+    payloads.append((mavlink.MAVLink_hil_sensor_message, hil_messages.hil_sensor_fields(sim.imu(), stamp)))
+    return payloads
+
+
+def truth_payloads(sim: Simulation) -> list[Payload]:
+    """HIL_STATE_QUATERNION and SIM_STATE of the current true state."""
+    truth = sim.truth()
+    state_fields = hil_messages.hil_state_quaternion_fields(truth, time_usec(truth.time_s))
+    return [
+        (mavlink.MAVLink_hil_state_quaternion_message, state_fields),
+        (mavlink.MAVLink_sim_state_message, hil_messages.sim_state_fields(truth)),
+    ]
+
+
+def sensor_messages(sim: Simulation) -> list[mavlink.MAVLink_message]:
+    """sensor_payloads as pymavlink messages, for driving a vehicle in-process."""
+    return [hil_messages.message_from_fields(message_class, fields) for message_class, fields in sensor_payloads(sim)]
 
 
 def truth_messages(sim: Simulation) -> list[mavlink.MAVLink_message]:
-    """HIL_STATE_QUATERNION and SIM_STATE of the current true state."""
-    truth = sim.truth()
-    return [hil_messages.hil_state_quaternion(truth, time_usec(truth.time_s)), hil_messages.sim_state(truth)]
+    """truth_payloads as pymavlink messages."""
+    return [hil_messages.message_from_fields(message_class, fields) for message_class, fields in truth_payloads(sim)]
 
 
-def commands_from_controls(controls: list[float]) -> tuple[float, float]:
+def commands_from_controls(controls: Sequence[float]) -> tuple[float, float]:
     """(rudder -1..1, throttle 0..1) from HIL_ACTUATOR_CONTROLS.controls; NaN or missing -> 0."""
+    return (
+        _channel(controls, RUDDER_CONTROL_INDEX, -1.0),
+        _channel(controls, THROTTLE_CONTROL_INDEX, 0.0),
+    )
 
-    def channel(index: int, low: float) -> float:
-        if index >= len(controls):
-            return 0.0
-        value = controls[index]
-        if not math.isfinite(value):
-            return 0.0
-        return max(low, min(1.0, value))
 
-    return channel(RUDDER_CONTROL_INDEX, -1.0), channel(THROTTLE_CONTROL_INDEX, 0.0)
+def _channel(controls: Sequence[float], index: int, low: float) -> float:
+    """controls[index] clamped to low..1; 0 when missing or not finite."""
+    if index >= len(controls):
+        return 0.0
+    value = controls[index]
+    if not math.isfinite(value):
+        return 0.0
+    return low if value <= low else 1.0 if value > 1.0 else value
+
+
+def matching_controls(datagram: bytes, stamp: int) -> tuple[float, ...] | None:
+    """controls of the first intact HIL_ACTUATOR_CONTROLS in datagram with time_usec == stamp, or None."""
+    for _, payload in frames_in(datagram, _ACTUATOR_CONTROLS_CRC_EXTRAS):
+        fields = _ACTUATOR_CONTROLS.unpacker.unpack(padded_payload(_ACTUATOR_CONTROLS, payload))
+        if fields[_ACTUATOR_TIME_USEC] == stamp:
+            return fields[_ACTUATOR_CONTROLS_FIELDS]
+    return None
+
+
+def frames_of(writer: Mavlink2Writer, payloads: list[Payload]) -> bytes:
+    """The payloads framed by writer, back to back (one datagram on UDP)."""
+    frame = writer.frame
+    return b"".join([frame(message_class, fields) for message_class, fields in payloads])
 
 
 class HilRunner:
-    """Runs a Simulation against a vehicle over MAVLink, in lockstep, paced by speedup."""
+    """Runs a Simulation against a vehicle over MAVLink, in lockstep, paced by speedup.
+
+    system_id is the MAVLink system id the simulator's frames carry (component 25).
+    """
 
     def __init__(
         self,
         sim: Simulation,
-        vehicle: mavutil.mavfile,
-        truth: mavutil.mavfile | None,
+        vehicle: VehicleLink,
+        truth: TruthLink | None,
         speedup: float,
+        system_id: int,
         clock: Callable[[], float] = time.monotonic,
         sleep: Callable[[float], None] = time.sleep,
         frame_steps: int = DEFAULT_FRAME_STEPS,
@@ -110,7 +184,9 @@ class HilRunner:
         self._frame_steps = frame_steps
         self._sim = sim
         self._vehicle = vehicle
+        self._vehicle_writer = Mavlink2Writer(system_id, SITL_COMPONENT_ID)
         self._truth = truth
+        self._truth_writer = Mavlink2Writer(system_id, SITL_COMPONENT_ID)
         self._speedup = speedup
         self._clock = clock
         self._sleep = sleep
@@ -119,18 +195,20 @@ class HilRunner:
     def run(self, max_steps: int | None = None) -> None:
         """Step until max_steps (None: forever, until StopRequested), frame by frame."""
         sim = self._sim
+        frame = self._vehicle_writer.frame
         steps = 0
         rudder, throttle = 0.0, 0.0
         while max_steps is None or steps < max_steps:
-            messages: list[mavlink.MAVLink_message] = []
+            frames: list[bytes] = []
             for index in range(self._frame_steps):
                 if index:
                     self._step(rudder, throttle)
                     steps += 1
-                messages.extend(sensor_messages(sim))
-            frame = self._pack(self._vehicle, messages)
-            self._vehicle.write(frame)
-            rudder, throttle = self._await_controls(time_usec(sim.time_s), frame)
+                for message_class, fields in sensor_payloads(sim):
+                    frames.append(frame(message_class, fields))
+            datagram = b"".join(frames)
+            self._vehicle.send(datagram)
+            rudder, throttle = self._await_controls(time_usec(sim.time_s), datagram)
             self._step(rudder, throttle)
             steps += 1
             self._pace()
@@ -138,33 +216,23 @@ class HilRunner:
     def _step(self, rudder: float, throttle: float) -> None:
         self._sim.step(rudder, throttle)
         if self._truth is not None and self._sim.step_index % TRUTH_PERIOD_STEPS == 0:
-            self._truth.write(self._pack(self._truth, truth_messages(self._sim)))
+            self._truth.write(frames_of(self._truth_writer, truth_payloads(self._sim)))
 
-    @staticmethod
-    def _pack(link: mavutil.mavfile, messages: list[mavlink.MAVLink_message]) -> bytes:
-        """The messages as one buffer (one datagram on UDP)."""
-        return b"".join(message.pack(link.mav) for message in messages)
-
-    def _await_controls(self, stamp: int, frame: bytes) -> tuple[float, float]:
+    def _await_controls(self, stamp: int, datagram: bytes) -> tuple[float, float]:
         vehicle = self._vehicle
         resend_at = self._clock() + RESEND_AFTER_S
         while True:
-            try:
-                message = vehicle.recv_msg()
-            except OSError:
-                message = None
-                self._sleep(0.01)
-            if message is None:
-                wait_s = resend_at - self._clock()
-                if wait_s <= 0.0:
-                    vehicle.write(frame)
-                    self._pace_origin_s = None
-                    resend_at = self._clock() + RESEND_AFTER_S
-                else:
-                    vehicle.select(min(wait_s, 0.05))
+            wait_s = resend_at - self._clock()
+            if wait_s <= 0.0:
+                vehicle.send(datagram)
+                self._pace_origin_s = None
+                resend_at = self._clock() + RESEND_AFTER_S
                 continue
-            if message.get_type() == "HIL_ACTUATOR_CONTROLS" and message.time_usec == stamp:
-                return commands_from_controls(list(message.controls))
+            vehicle.wait(wait_s)
+            while (received := vehicle.receive()) is not None:
+                controls = matching_controls(received, stamp)
+                if controls is not None:
+                    return commands_from_controls(controls)
 
     def _pace(self) -> None:
         if self._speedup <= 0.0:
@@ -180,7 +248,7 @@ class HilRunner:
 
 
 def open_link(url: str, sysid: int) -> mavutil.mavfile:
-    """A pymavlink connection speaking MAVLink 2 (ardupilotmega) as sysid / component 25."""
+    """The truth link: a pymavlink connection (any pymavlink URL), MAVLink 2 as sysid / component 25."""
     link = mavutil.mavlink_connection(
         url, source_system=sysid, source_component=SITL_COMPONENT_ID, dialect="ardupilotmega", robust_parsing=True
     )

@@ -4,7 +4,7 @@ Models (research §2.1, datasheet-level figures):
 - gyro (L3G4200D): w_m = w + b_0 + b_rw(t) + n, white noise sigma = density x sqrt(bandwidth),
   bias random walk b_rw(t + dt) = b_rw(t) + sigma_rw sqrt(dt) w;
 - accelerometer (ADXL345): f_m = f + b_a + n, f the specific force in body axes;
-- barometer (BMP085): ISA pressure at the altitude plus white noise.
+- barometer (BMP085): the static pressure (ISA at the altitude) plus white noise.
 The magnetometer lives in sitl.magnetometer.
 """
 
@@ -65,10 +65,11 @@ class InertialSensors:
         return (self._bias_x, self._bias_y, self._bias_z)
 
     def sample(
-        self, specific_force_m_s2: Vector3, body_rates_rad_s: Vector3, altitude_m: float, noise: list[float]
+        self, specific_force_m_s2: Vector3, body_rates_rad_s: Vector3, static_pressure_pa: float, noise: list[float]
     ) -> tuple[Vector3, Vector3, float]:
         """(accelerometer m/s^2, gyro rad/s, pressure Pa) for the true values given.
 
+        static_pressure_pa is the true pressure at the board (isa_pressure_pa of its altitude);
         noise holds NOISE_DRAWS standard normals; the bias walks one step first.
         """
         params = self._params
@@ -85,11 +86,11 @@ class InertialSensors:
             r + self._bias_z + gyro_sigma * noise[5],
         )
         accel = (fx + bx + accel_sigma * noise[6], fy + by + accel_sigma * noise[7], fz + bz + accel_sigma * noise[8])
-        pressure_pa = isa_pressure_pa(altitude_m) + params.pressure_noise_pa * noise[9]
+        pressure_pa = static_pressure_pa + params.pressure_noise_pa * noise[9]
         return accel, gyro, pressure_pa
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, slots=True)
 class ImuReading:
     """One sample of the GY-80 board, as HIL_SENSOR carries it (SI units)."""
 

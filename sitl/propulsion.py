@@ -10,6 +10,7 @@ w = 2 pi n, and Q = rho D^5 K_Q(J) n|n|. K_T and K_Q are linear in the advance r
 J = u_a / (n D): K(J) = K_0 (1 - J / J_0), so both forces are quadratics in n.
 """
 
+import functools
 import math
 from dataclasses import dataclass
 
@@ -52,7 +53,7 @@ class PropulsionParams:
     thrust_deduction: float = 0.05
     """t: hull surge force = (1 - t) T (research §1.3)."""
 
-    @property
+    @functools.cached_property
     def torque_constant_n_m_per_a(self) -> float:
         """k = 60 / (2 pi Kv): torque per amp and back-EMF per rad/s (SI)."""
         return 60.0 / (2.0 * math.pi * self.motor_kv_rpm_per_v)

@@ -31,7 +31,7 @@ class RcParams:
     events: tuple[RcEvent, ...] = ()
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, slots=True)
 class RcReading:
     """Pulse widths of channels 1..12 (us) and signal strength."""
 

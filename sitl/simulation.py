@@ -25,7 +25,7 @@ from sitl.frames import (
 )
 from sitl.geodesy import LocalFrame
 from sitl.gps import GpsReading, GpsReceiver
-from sitl.imu import ImuReading, InertialSensors
+from sitl.imu import ImuReading, InertialSensors, isa_pressure_pa
 from sitl.magnetometer import Magnetometer, earth_field_ned_t
 from sitl.noise import NoiseSource
 from sitl.rc import RcReading, RcReceiver
@@ -37,7 +37,7 @@ GPS_PERIOD_STEPS = 10
 """Steps between GPS fixes (10 Hz)."""
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, slots=True)
 class Truth:
     """The true state at time_s, for scoring an autopilot (SI units, NED/FRD)."""
 
@@ -104,6 +104,8 @@ class Simulation:
             scenario.battery_charge,
         )
         self._imu = InertialSensors(scenario.imu, DT_S)
+        self._static_pressure_pa = isa_pressure_pa(start.alt_m)
+        """True pressure at the board: the boat stays on the surface, at the start altitude."""
         self._earth_field = earth_field_ned_t(start.lat_deg, start.lon_deg, start.alt_m, scenario.mag.decimal_year)
         self._mag = Magnetometer(scenario.mag, self._earth_field)
         initial_wander = self._noise.normals(GpsReceiver.INITIAL_NOISE_DRAWS)
@@ -157,9 +159,9 @@ class Simulation:
         )
         self._specific_force = ned_to_body(body_to_ned, specific_force_ned)
         self._body_rates = body_rates_from_euler_rates(roll, pitch, roll_rate, pitch_rate, boat.yaw_rate_rad_s)
-        alt_m = self.frame.origin_alt_m
+        imu_noise = self._noise.normals(InertialSensors.NOISE_DRAWS)
         accel, gyro, pressure_pa = self._imu.sample(
-            self._specific_force, self._body_rates, alt_m, self._noise.normals(InertialSensors.NOISE_DRAWS)
+            self._specific_force, self._body_rates, self._static_pressure_pa, imu_noise
         )
         mag = self._mag.sample(body_to_ned, boat.battery_current_a, self._noise.normals(Magnetometer.NOISE_DRAWS))
         time_s = self.time_s

@@ -63,10 +63,12 @@ class WaveMotion:
         self._phase_rad = phase_rad
         self._length_m = length_m
         self._beam_m = beam_m
-        self._roll_omega = 2.0 * math.pi / response.roll_period_s
-        self._pitch_omega = 2.0 * math.pi / response.pitch_period_s
-        self._roll_damping = 2.0 * response.roll_damping_ratio * self._roll_omega
-        self._pitch_damping = 2.0 * response.pitch_damping_ratio * self._pitch_omega
+        roll_omega = 2.0 * math.pi / response.roll_period_s
+        pitch_omega = 2.0 * math.pi / response.pitch_period_s
+        self._roll_stiffness = roll_omega**2
+        self._pitch_stiffness = pitch_omega**2
+        self._roll_damping = 2.0 * response.roll_damping_ratio * roll_omega
+        self._pitch_damping = 2.0 * response.pitch_damping_ratio * pitch_omega
         self.roll_rad = 0.0
         self.roll_rate_rad_s = 0.0
         self.pitch_rad = 0.0
@@ -90,8 +92,8 @@ class WaveMotion:
     def step(self, north_m: float, east_m: float, yaw_rad: float, time_s: float, dt_s: float) -> None:
         """Advance roll and pitch by dt_s with the boat at (north, east, yaw) at time_s."""
         roll_eq, pitch_eq = self.equilibrium(north_m, east_m, yaw_rad, time_s)
-        roll_accel = self._roll_omega**2 * (roll_eq - self.roll_rad) - self._roll_damping * self.roll_rate_rad_s
-        pitch_accel = self._pitch_omega**2 * (pitch_eq - self.pitch_rad) - self._pitch_damping * self.pitch_rate_rad_s
+        roll_accel = self._roll_stiffness * (roll_eq - self.roll_rad) - self._roll_damping * self.roll_rate_rad_s
+        pitch_accel = self._pitch_stiffness * (pitch_eq - self.pitch_rad) - self._pitch_damping * self.pitch_rate_rad_s
         self.roll_rate_rad_s += roll_accel * dt_s
         self.pitch_rate_rad_s += pitch_accel * dt_s
         self.roll_rad += self.roll_rate_rad_s * dt_s

@@ -228,6 +228,7 @@ def test_signals_stop_promptly_with_status_zero(stop: signal.Signals) -> None:
         (["--home", "95,11.4,190,0"], "--home: [start] lat_deg"),
         (["--speedup", "-1"], "--speedup"),
         (["--sysid", "0"], "--sysid"),
+        (["--connect", "tcp:127.0.0.1:5760"], "cannot open link: the HIL link must be udpout:HOST:PORT"),
     ],
 )
 def test_bad_arguments_exit_2_with_one_line(tmp_path: Path, args: list[str], fragment: str) -> None:

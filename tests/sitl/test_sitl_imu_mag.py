@@ -59,7 +59,7 @@ def test_gyro_bias_walks_with_the_configured_random_walk() -> None:
     rng = np.random.default_rng(8)
     biases = []
     for _ in range(20000):
-        sensors.sample((0.0, 0.0, -GRAVITY_M_S2), (0.0, 0.0, 0.0), 0.0, rng.standard_normal(10).tolist())
+        sensors.sample((0.0, 0.0, -GRAVITY_M_S2), (0.0, 0.0, 0.0), isa_pressure_pa(0.0), rng.standard_normal(10).tolist())
         biases.append(sensors.gyro_bias_rad_s)
     increments = np.diff(np.array(biases), axis=0)
     expected = params.gyro_bias_walk_rad_s_per_rt_s * math.sqrt(0.01)
