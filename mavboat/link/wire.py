@@ -112,8 +112,10 @@ class FrameSplitter:
     def frames(self, data: bytes) -> list[tuple[int, bytes, bytes]]:
         """``(msgid, whole frame, payload)`` for each good frame of ``data``, in order.
 
-        Bytes that do not start a frame, frames cut short by the end of the datagram and
-        frames whose CRC fails are skipped (one ``bad`` per skipped run), as a robust parser does.
+        Bytes that do not start a frame, frames cut short by the end of the datagram, frames
+        with incompatibility flags other than "signed" (MAVLink 2 says to drop them) and frames
+        whose CRC fails are skipped (one ``bad`` per skipped run), as a robust parser does.
+        A signature is skipped unchecked: these are loopback links from our own simulator.
         """
         found: list[tuple[int, bytes, bytes]] = []
         counts = self.counts
@@ -128,6 +130,8 @@ class FrameSplitter:
                 payload_start = position + _V2_HEADER
                 frame_end = payload_start + length + (_CRC_BYTES + _SIGNATURE_BYTES if incompat & _INCOMPAT_SIGNED
                                                       else _CRC_BYTES)
+                if incompat & ~_INCOMPAT_SIGNED:
+                    frame_end = end + 1  # a flag this parser does not know: not a frame it may read
             elif magic == MAVLINK1_MAGIC and position + _V1_HEADER <= end:
                 length, msgid = data[position + 1], data[position + 5]
                 payload_start = position + _V1_HEADER

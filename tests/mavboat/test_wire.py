@@ -106,6 +106,15 @@ def test_counts_garbage_runs_and_unknown_ids():
     assert splitter.counts.frames == 2
 
 
+def test_a_frame_with_an_unknown_incompatibility_flag_is_dropped():
+    packer = mavlink.MAVLink(None, 1, 25)
+    frame = bytearray(mavlink.MAVLink_hil_rc_inputs_raw_message(1, *([1500] * 12), 0).pack(packer))
+    frame[2] = 0x02  # not "signed": a reader that does not know the flag must not use the frame
+    good = mavlink.MAVLink_hil_rc_inputs_raw_message(2, *([1500] * 12), 0).pack(packer)
+    found = FrameSplitter(HIL_LAYOUTS).frames(bytes(frame) + good)
+    assert [frame for _, frame, _ in found] == [good]
+
+
 def test_encoder_makes_pymavlinks_frames_byte_for_byte():
     rng = random.Random(5)
     reference = mavlink.MAVLink(None, 7, 1)
