@@ -147,12 +147,13 @@ class ParamRegistry:
         return self._order[index]
 
     def get(self, name: str) -> float:
-        """Current value of ``name``."""
-        self.spec(name)
-        return self._values[name]
+        """Current value of ``name``; ParamError when unknown (read at the control rate: one dict lookup)."""
+        try:
+            return self._values[name]
+        except KeyError:
+            raise ParamError(f"unknown parameter {name}") from None
 
-    def __getitem__(self, name: str) -> float:
-        return self.get(name)
+    __getitem__ = get
 
     def values(self) -> dict[str, float]:
         """A copy of every current value."""

@@ -18,7 +18,6 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Callable
 
-import numpy as np
 
 from mavboat import estimation, failsafe, fence, mission_runner, pilot
 from mavboat.clock import Clock, MonotonicClock
@@ -345,7 +344,7 @@ class Vehicle:
         if self.home is None:
             failures.append("home not set")
         if self.last_imu is not None:
-            field_mg = float(np.linalg.norm(self.last_imu.mag_t)) / MILLIGAUSS_TO_TESLA
+            field_mg = math.hypot(*self.last_imu.mag_t) / MILLIGAUSS_TO_TESLA
             if not MAG_FIELD_MIN_MG <= field_mg <= MAG_FIELD_MAX_MG:
                 failures.append(f"compass field {field_mg:.0f} mG implausible")
         battery = self.battery

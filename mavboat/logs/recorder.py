@@ -75,7 +75,7 @@ class RunRecorder:
             vehicle.recorders.append(self.record)
 
     def record(self, vehicle: "Vehicle", now_s: float) -> None:
-        """``Vehicle.recorders`` hook: one state row, and the truth stream drained."""
+        """``Vehicle.recorders`` hook: one state row, with the newest truth."""
         if self._failed:
             return
         try:

@@ -68,7 +68,7 @@ class SitlRecording:
         self.truth = TruthReceiver(None, truth_url, sysid)  # first: a bad --truth leaves no run folder behind
         try:
             self.folder = create_run_folder(log_root, started, meta)
-            self.recorder = RunRecorder(self.folder, lambda: anchor_unix_s + clock.now_s(), self.truth.poll, meta,
+            self.recorder = RunRecorder(self.folder, lambda: anchor_unix_s + clock.now_s(), self._latest_truth, meta,
                                         limits, sysid)
         except Exception:
             self.truth.close()
@@ -82,8 +82,11 @@ class SitlRecording:
         return self.truth.url
 
     def tap(self, hil_link) -> TappedLink:
-        """The HIL link, with every packet in and out logged."""
-        return TappedLink(hil_link, self.recorder.tlog, LINK_SIMULATOR)
+        """The HIL link, with every packet in and out logged and the truth drained at each frame."""
+        return TappedLink(hil_link, self.recorder.tlog, LINK_SIMULATOR, on_frames=self.truth.poll)
+
+    def _latest_truth(self):
+        return self.truth.latest
 
     def attach_router(self, router: Router) -> None:
         """Log the ground-station traffic of ``router`` (before the vehicle is built on it)."""

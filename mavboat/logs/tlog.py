@@ -132,13 +132,19 @@ class TlogWriter:
 class TappedLink:
     """A link (the HIL link) whose every packet in and out is also logged.
 
+    ``on_frames`` is called after each receive that brought frames: the recording drains
+    the simulator's truth stream then, once per lockstep frame (the simulator sends a
+    step's truth before the frame that follows it).
+
     Offers what ``HilBackend`` uses of a link: ``fd``, ``url``, ``encoder``, ``receive``, ``send``, ``close``.
     """
 
-    def __init__(self, link, tlog: TlogWriter, link_in: int = LINK_SIMULATOR) -> None:
+    def __init__(self, link, tlog: TlogWriter, link_in: int = LINK_SIMULATOR,
+                 on_frames: Callable[[], object] | None = None) -> None:
         self._link = link
         self._tlog = tlog
         self._link_in = link_in
+        self._on_frames = on_frames
 
     @property
     def fd(self) -> int | None:
@@ -151,7 +157,10 @@ class TappedLink:
     def receive(self) -> list[tuple[int, bytes, bytes]]:
         """The wrapped link's frames ``(msgid, frame, payload)``, each logged as received."""
         frames = self._link.receive()
-        self._tlog.record_frames([frame for _, frame, _ in frames], self._link_in)
+        if frames:
+            self._tlog.record_frames([frame for _, frame, _ in frames], self._link_in)
+            if self._on_frames is not None:
+                self._on_frames()
         return frames
 
     @property
