@@ -216,6 +216,7 @@ class AngleBiasKalman:
         self._time_step: _TimeStepModel | None = None
         self._time_steps: dict[float, _TimeStepModel] = {}
         self._measurement_models: dict[tuple[bool, ...], _MeasurementModel] = {}
+        self._all_measured = (True,) * n
         self._variances_of: np.ndarray | None = None
         self._variances = np.zeros(0)
         self.reset()
@@ -257,7 +258,7 @@ class AngleBiasKalman:
             Time step, s, > 0.
         """
         rates = self._channel_values("rates_rad_s", rates_rad_s)
-        if not all(map(math.isfinite, rates)):
+        if not math.isfinite(sum(rates)) and not all(map(math.isfinite, rates)):  # a finite sum: all finite
             raise ValueError(f"rates_rad_s must be {self._n} finite values, got {rates_rad_s!r}")
         if dt_s != self._dt_s:
             self._use_time_step(dt_s)
@@ -292,7 +293,7 @@ class AngleBiasKalman:
             Measured angle per channel, rad; NaN (or infinite) entries are skipped.
         """
         angles = self._channel_values("angles_rad", angles_rad)
-        measured = tuple(map(math.isfinite, angles))
+        measured = self._all_measured if math.isfinite(sum(angles)) else tuple(map(math.isfinite, angles))
         model = self._measurement_models.get(measured)
         if model is None:
             if not any(measured):

@@ -155,17 +155,10 @@ class SeedAttitudeEstimator:
         rate_x, rate_y, rate_z = _floats3("gyro_rad_s", gyro_rad_s)
         mag = None if mag_t is None else _floats3("mag_t", mag_t)
         isfinite = math.isfinite
-        step_valid = (
-            isfinite(f_x)
-            and isfinite(f_y)
-            and isfinite(f_z)
-            and isfinite(rate_x)
-            and isfinite(rate_y)
-            and isfinite(rate_z)
-            and isfinite(dt_s)
-            and dt_s > 0.0
-            and isfinite(declination_rad)
-        )
+        inputs = (f_x, f_y, f_z, rate_x, rate_y, rate_z, dt_s, declination_rad)
+        # A finite sum means every input is finite (NaN and inf propagate); only an overflow of
+        # huge finite inputs needs the one-by-one test.
+        step_valid = dt_s > 0.0 and (isfinite(sum(inputs)) or all(map(isfinite, inputs)))
         if not step_valid:
             angles, biases = self._kalman.angles_and_biases()
             return self._estimate(angles, biases, mag_accepted=False, inputs_valid=False)
@@ -193,7 +186,7 @@ class SeedAttitudeEstimator:
         self._declination_rad = declination_rad
         angles, biases = kalman.angles_and_biases()
         self._rates_rad_s = (rate_x - biases[0], rate_y - biases[1], rate_z - biases[2])
-        mag_valid = mag is None or (isfinite(mag[0]) and isfinite(mag[1]) and isfinite(mag[2]))
+        mag_valid = mag is None or isfinite(sum(mag)) or all(map(isfinite, mag))
         return self._estimate(angles, biases, mag_accepted=mag_accepted, inputs_valid=mag_valid)
 
     def _estimate(

@@ -125,18 +125,22 @@ class HilLink:
         return self.splitter.counts.bad + self.splitter.counts.unknown
 
     def receive(self) -> list[tuple[int, bytes, bytes]]:
-        """``(msgid, frame, payload)`` of every good frame of every waiting datagram."""
-        frames: list[tuple[int, bytes, bytes]] = []
+        """``(msgid, frame, payload)`` of every good frame of the next waiting datagram ([] if none).
+
+        One datagram per call: the loop waits on the socket, which stays readable while more
+        are queued, and the simulator sends one per frame, so reading on until EAGAIN would
+        cost a system call per frame for nothing.
+        """
         while True:
             try:
                 data, self._peer = self._sock.recvfrom(65535)
             except (BlockingIOError, InterruptedError):
-                return frames
+                return []
             except OSError as exc:
                 if exc.errno == errno.ECONNREFUSED:
                     continue
                 raise
-            frames += self.splitter.frames(data)
+            return self.splitter.frames(data)
 
     def send(self, packet: bytes) -> None:
         """Send a frame to the simulator (nothing until it has spoken)."""
