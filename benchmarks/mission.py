@@ -23,6 +23,7 @@ import numpy as np  # noqa: E402
 from mission.files import load_mission_file  # noqa: E402
 from mavboat.metrics import cross_track_m, distance_to_m, max_abs, rms  # noqa: E402
 from mavboat.modes import ModeNumber  # noqa: E402
+from sitl.hil import DEFAULT_FRAME_STEPS  # noqa: E402
 from sitl.scenario import Scenario, load_scenario  # noqa: E402
 from tests.closed_loop import ClosedLoop  # noqa: E402
 
@@ -30,10 +31,11 @@ EXAMPLE = ROOT / "mission" / "examples" / "lake_vicchio.waypoints"
 NAMES = {1: "A", 2: "B", 3: "C", 4: "D"}
 
 
-def sail(nav_type: int, scenario: Scenario, limit_s: float, params: dict[str, float]) -> dict:
+def sail(nav_type: int, scenario: Scenario, limit_s: float, params: dict[str, float], frame_steps: int = DEFAULT_FRAME_STEPS) -> dict:
     """Sail the mission once; return what truth says about it."""
     with tempfile.TemporaryDirectory() as state_dir:
-        loop = ClosedLoop(Path(state_dir), scenario=scenario, params={**params, "NAV_TYPE": nav_type})
+        loop = ClosedLoop(Path(state_dir), scenario=scenario, params={**params, "NAV_TYPE": nav_type},
+                          frame_steps=frame_steps)
         mission = load_mission_file(EXAMPLE).mission
         loop.vehicle.mission_service.replace(mission)
         loop.wait_ready()
@@ -106,12 +108,16 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--limit", type=float, default=1500.0, help="simulated seconds allowed per run")
     parser.add_argument("--param", action="append", default=[], metavar="NAME=VALUE",
                         help="a vehicle parameter for both runs, e.g. COMPASS_OFS_X=-120 (a calibration)")
+    parser.add_argument("--frame-steps", type=int, default=DEFAULT_FRAME_STEPS,
+                        help=f"10 ms physics steps per lockstep frame (mavboat sitl --lockstep-ms / 10; "
+                             f"default {DEFAULT_FRAME_STEPS}, as mavboat sitl)")
     args = parser.parse_args(argv)
     params = {name: float(value) for name, value in (item.split("=", 1) for item in args.param)}
     scenario = load_scenario(args.scenario) if args.scenario else Scenario.default()
-    print(f"Lake Vicchio mission, 5 cycles, hold 5 s, radius 2 m; scenario {args.scenario or 'calm (default)'}")
-    default = sail(0, scenario, args.limit, params)
-    seed = sail(1, scenario, args.limit, params)
+    print(f"Lake Vicchio mission, 5 cycles, hold 5 s, radius 2 m; scenario {args.scenario or 'calm (default)'}; "
+          f"lockstep frames of {args.frame_steps * 10} ms")
+    default = sail(0, scenario, args.limit, params, args.frame_steps)
+    seed = sail(1, scenario, args.limit, params, args.frame_steps)
     report("default", default)
     report("seed", seed)
     if default["cycles_s"] and seed["cycles_s"]:

@@ -5,7 +5,7 @@ Three figures in one run, on this machine as it is:
 2. the closed loop (``mavboat sitl --speedup 0``: simulator, HIL link, vehicle, telemetry),
    as a real-time factor and as a ratio to the baseline;
 3. the vehicle's share of one core at real-time pace (``--speedup 1``).
-Simulated time is read from the ground-truth stream; CPU time from /proc.
+Simulated time is read from the vehicle's telemetry; CPU time from /proc.
 """
 
 from __future__ import annotations
@@ -20,8 +20,13 @@ import time
 
 import mavboat  # noqa: F401
 from mavboat.mavlink import DIALECT, mavutil
+from sitl.hil import DEFAULT_FRAME_STEPS
 
 _CLOCK_TICKS = os.sysconf("SC_CLK_TCK")
+DEFAULT_LOCKSTEP_MS = DEFAULT_FRAME_STEPS * 10
+WARMUP_SIM_S = 20.0
+"""Simulated seconds before measuring: start-up, and the attitude filters' covariance settling
+(~11.5 s at 100 Hz, after which each update costs a third as much; a boat runs for hours)."""
 
 
 def _cpu_s(pid: int) -> float:
@@ -66,72 +71,91 @@ def _pin(core: int | None):
     return lambda: os.sched_setaffinity(0, {core})
 
 
-def closed_loop(speedup: float, wall_s: float, core: int | None = None, lockstep_ms: int = 20) -> dict[str, float]:
-    """Run ``mavboat sitl`` for ``wall_s``; return sim seconds per wall second and CPU shares."""
-    truth_port, gcs_port = _free_udp_port(), _free_udp_port()
-    truth = mavutil.mavlink_connection(f"udpin:127.0.0.1:{truth_port}", dialect=DIALECT)
+def closed_loop(speedup: float, wall_s: float, core: int | None = None, lockstep_ms: int = 20,
+                warmup_sim_s: float = WARMUP_SIM_S) -> dict[str, float]:
+    """Run ``mavboat sitl`` for ``wall_s`` after ``warmup_sim_s``; return sim seconds per wall second and CPU shares.
+
+    The boat runs as ``mavboat sitl`` runs by default: two ground-station outputs (here two
+    loopback ports of this process, as 14550 and 14540 would be) and no truth relay.
+    Simulated time is read from the vehicle's ATTITUDE.time_boot_ms, which follows the
+    simulation clock in SITL.
+    """
+    gcs_port, second_port = _free_udp_port(), _free_udp_port()
     gcs = mavutil.mavlink_connection(f"udpin:127.0.0.1:{gcs_port}", dialect=DIALECT)
+    second = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+    second.bind(("127.0.0.1", second_port))
+    second.setblocking(False)
     with tempfile.TemporaryDirectory() as state_dir:
         proc = subprocess.Popen(
             [sys.executable, "-m", "mavboat", "--log-level", "WARNING", "sitl", "--speedup", str(speedup),
-             "--out", f"udpout:127.0.0.1:{gcs_port}", "--truth", f"udpout:127.0.0.1:{truth_port}",
+             "--out", f"udpout:127.0.0.1:{gcs_port}", "--out", f"udpout:127.0.0.1:{second_port}",
              "--state-dir", state_dir, "--lockstep-ms", str(lockstep_ms)],
             stdin=subprocess.DEVNULL, preexec_fn=_pin(core),
         )
         try:
-            first = _wait_truth(truth, 30.0)
-            sim0, wall0 = first, time.monotonic()
+            started = _wait_sim_time(gcs, second, 30.0)
+            sim0 = _wait_sim_time(gcs, second, 30.0 + warmup_sim_s, after_s=started + warmup_sim_s)
+            wall0 = time.monotonic()
             children = _children(proc.pid)
             cpu0 = _cpu_s(proc.pid)
             sitl_cpu0 = sum(_cpu_s(c) for c in children)
             last = sim0
             deadline = wall0 + wall_s
             while time.monotonic() < deadline:
-                msg = truth.recv_match(type="HIL_STATE_QUATERNION", blocking=True, timeout=0.2)
-                if msg is not None:
-                    last = msg.time_usec * 1e-6
-                while gcs.recv_match(blocking=False) is not None:
-                    pass
+                last = _wait_sim_time(gcs, second, 5.0, after_s=last)
             wall = time.monotonic() - wall0
             cpu = _cpu_s(proc.pid) - cpu0
             sitl_cpu = sum(_cpu_s(c) for c in children) - sitl_cpu0
         finally:
             proc.terminate()
             proc.wait(10)
-    truth.close()
     gcs.close()
+    second.close()
     sim = last - sim0
     return {"sim_s": sim, "wall_s": wall, "rtf": sim / wall, "vehicle_cpu": cpu / wall, "sitl_cpu": sitl_cpu / wall}
 
 
-def _wait_truth(truth, timeout_s: float) -> float:
+def _wait_sim_time(gcs, second: socket.socket, timeout_s: float, after_s: float = 0.0) -> float:
+    """Simulated time (s) of the first ATTITUDE later than ``after_s``; the second output is drained meanwhile."""
     deadline = time.monotonic() + timeout_s
     while time.monotonic() < deadline:
-        msg = truth.recv_match(type="HIL_STATE_QUATERNION", blocking=True, timeout=0.5)
-        if msg is not None:
-            return msg.time_usec * 1e-6
-    raise RuntimeError("no ground truth from the simulator")
+        msg = gcs.recv_match(type="ATTITUDE", blocking=True, timeout=0.2)
+        while True:
+            try:
+                second.recv(65535)
+            except BlockingIOError:
+                break
+        if msg is not None and msg.time_boot_ms * 1e-3 > after_s:
+            return msg.time_boot_ms * 1e-3
+    raise RuntimeError("no ATTITUDE from the vehicle")
 
 
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--seconds", type=float, default=15.0, help="wall time of each closed-loop run")
+    parser.add_argument("--lockstep-ms", type=int, nargs="+", default=[DEFAULT_LOCKSTEP_MS, 20],
+                        help="lockstep frame lengths to run (mavboat sitl --lockstep-ms)")
     parser.add_argument("--core", type=int, default=0,
                         help="pin simulator and vehicle to this one core (-1: let the system spread them)")
     args = parser.parse_args(argv)
     core = None if args.core < 0 else args.core
+    others = os.sched_getaffinity(0) - {core}
+    if core is not None and others:
+        os.sched_setaffinity(0, others)  # this process reads the truth: keep it off the measured core
     step_s = physics_baseline(20000)
     physics_rtf = 0.01 / step_s
     where = f"both processes on core {core}" if core is not None else "processes spread over the cores"
     print(f"mavboat bench ({where})")
     print(f"physics step alone (baseline) : {step_s * 1e6:8.1f} us/step = {physics_rtf:8.0f}x real time")
-    for lockstep_ms in (20, 50):
+    for lockstep_ms in args.lockstep_ms:
+        label = f"lockstep {lockstep_ms} ms" + (" (default)" if lockstep_ms == DEFAULT_LOCKSTEP_MS else "")
         fast = closed_loop(0.0, args.seconds, core, lockstep_ms)
-        print(f"lockstep {lockstep_ms} ms, --speedup 0 : {fast['rtf']:7.1f}x real time "
+        print(f"{label}, --speedup 0 : {fast['rtf']:7.1f}x real time "
               f"({fast['sim_s']:.0f} s simulated in {fast['wall_s']:.0f} s); {fast['rtf'] / physics_rtf:.3f} of the baseline; "
-              f"CPU: vehicle {fast['vehicle_cpu'] * 100:5.1f} %, simulator {fast['sitl_cpu'] * 100:5.1f} %")
+              f"CPU per simulated second: vehicle {fast['vehicle_cpu'] / fast['rtf'] * 1e3:5.2f} ms, "
+              f"simulator {fast['sitl_cpu'] / fast['rtf'] * 1e3:5.2f} ms")
         real = closed_loop(1.0, args.seconds, core, lockstep_ms)
-        print(f"lockstep {lockstep_ms} ms, --speedup 1 : {real['rtf']:7.3f}x real time; "
+        print(f"{label}, --speedup 1 : {real['rtf']:7.3f}x real time; "
               f"CPU: vehicle {real['vehicle_cpu'] * 100:5.2f} % of a core, simulator {real['sitl_cpu'] * 100:5.2f} %")
     return 0
 

@@ -14,7 +14,7 @@ import sys
 from pathlib import Path
 
 from mavboat import __version__
-from mavboat.launcher import DEFAULT_OUTPUTS, LaunchError, SitlOptions, run_sitl
+from mavboat.launcher import DEFAULT_LOCKSTEP_MS, DEFAULT_OUTPUTS, LaunchError, SitlOptions, run_sitl
 
 class UsageError(Exception):
     """A bad option; the message is what the user sees."""
@@ -65,8 +65,8 @@ def build_parser() -> argparse.ArgumentParser:
     sitl.add_argument("--state-dir", type=Path, default=Path("state"), help="where parameters and missions persist")
     sitl.add_argument("--sysid", type=int, default=1, help="MAVLink system id (1-255)")
     sitl.add_argument("--seed", type=int, default=None, help="random seed (overrides the scenario's)")
-    sitl.add_argument("--lockstep-ms", type=int, default=20, choices=(10, 20, 30, 40, 50),
-                      help="simulated time per lockstep exchange with the simulator (default 20 ms: the control period)")
+    sitl.add_argument("--lockstep-ms", type=int, default=DEFAULT_LOCKSTEP_MS, choices=(10, 20, 30, 40, 50),
+                      help=f"simulated time per lockstep exchange with the simulator (default {DEFAULT_LOCKSTEP_MS} ms)")
     sitl.add_argument("--log-dir", type=Path, default=None,
                       help="where each run's log folder goes (default: STATE_DIR/logs)")
 

@@ -30,6 +30,8 @@ from mavboat.vehicle import Vehicle, VehicleConfig
 logger = logging.getLogger(__name__)
 
 DEFAULT_OUTPUTS = ("udpout:127.0.0.1:14550", "udpout:127.0.0.1:14540")
+DEFAULT_LOCKSTEP_MS = 50
+"""Simulated time per lockstep exchange (the simulator's DEFAULT_FRAME_STEPS x 10 ms; see sitl.hil)."""
 SITL_START_TIMEOUT_S = 20.0
 CHILD_POLL_S = 0.2
 """Wall time between two looks at whether the simulator is still running."""
@@ -54,7 +56,7 @@ class SitlOptions:
     sysid: int
     seed: int | None = None
     log_dir: Path | None = None
-    frame_steps: int = 2
+    frame_steps: int = DEFAULT_LOCKSTEP_MS // 10
 
 
 def _die_with_parent() -> None:

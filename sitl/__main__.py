@@ -37,7 +37,7 @@ def _parser() -> argparse.ArgumentParser:
     parser.add_argument("--seed", type=int, help="random seed, overriding the scenario's")
     parser.add_argument("--sysid", type=int, default=1, help="MAVLink system id (default 1)")
     parser.add_argument("--frame-steps", type=int, default=DEFAULT_FRAME_STEPS,
-                        help=f"physics steps per lockstep frame (default {DEFAULT_FRAME_STEPS}: 20 ms)")
+                        help=f"physics steps per lockstep frame (default {DEFAULT_FRAME_STEPS}: {DEFAULT_FRAME_STEPS * 10} ms)")
     return parser
 
 

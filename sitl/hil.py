@@ -3,7 +3,7 @@
 Per physics step k (time_usec = round(time_s x 1e6), strictly increasing from 0):
 HIL_GPS when a fix is due (10 Hz), HIL_RC_INPUTS_RAW (50 Hz, when the receiver is present),
 BATTERY_STATUS (10 Hz), then HIL_SENSOR last. Steps go in lockstep frames of
-``frame_steps`` steps (2 by default: 20 ms, the vehicle's control period): the frame's
+``frame_steps`` steps (5 by default: 50 ms; see DEFAULT_FRAME_STEPS): the frame's
 messages travel in one datagram, and the simulator then waits for the
 HIL_ACTUATOR_CONTROLS whose time_usec equals the frame's last HIL_SENSOR, ignoring
 everything else. Time does not advance without it; the command is held for the next
@@ -45,8 +45,13 @@ RC_PERIOD_STEPS = 2
 """HIL_RC_INPUTS_RAW every 2 steps (50 Hz)."""
 BATTERY_PERIOD_STEPS = GPS_PERIOD_STEPS
 """BATTERY_STATUS every 10 steps (10 Hz)."""
-DEFAULT_FRAME_STEPS = 2
-"""Physics steps per lockstep frame (2 x 10 ms = the vehicle's 50 Hz control period)."""
+DEFAULT_FRAME_STEPS = 5
+"""Physics steps per lockstep frame: 5 x 10 ms. Each frame costs both processes a switch and a
+cache refill, so 50 ms frames run the closed loop ~1.3x faster than 20 ms ones and halve the
+vehicle's wake-ups at real time; the Lake Vicchio mission sails the same at 10, 20 and 50 ms
+(benchmarks/mission.py --frame-steps), the boat's yaw lag (Nomoto T 0.28 s) being far longer
+than the extra 30 ms the held command adds. The vehicle still runs its 50 Hz control loop on
+every IMU sample; the simulator applies the last command of each frame."""
 TRUTH_PERIOD_STEPS = 4
 """HIL_STATE_QUATERNION and SIM_STATE every 4 steps (25 Hz; the brief asks for 20 Hz or more)."""
 RUDDER_CONTROL_INDEX = 2
