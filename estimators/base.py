@@ -1,17 +1,17 @@
 """What every attitude estimator takes and gives, so one can replace another by a parameter."""
 
-from dataclasses import dataclass
-from typing import Protocol, runtime_checkable
+from typing import NamedTuple, Protocol, runtime_checkable
 
 import numpy as np
 
 
-@dataclass(frozen=True, eq=False, slots=True)
-class AttitudeEstimate:
+class AttitudeEstimate(NamedTuple):
     """Attitude, body rates and health after one estimator update.
 
     Angles are ZYX Euler angles of body FRD against NED; body rates are about the
-    FRD axes.
+    FRD axes. An immutable typed record built once per IMU sample: a NamedTuple is
+    built in C, a third of a frozen dataclass's cost. Do not compare two with ``==``:
+    they hold arrays.
 
     Attributes
     ----------

@@ -8,7 +8,7 @@ override wins while it is fresh (RC_OVERRIDE_TIME, 3 s as in ArduPilot).
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from typing import NamedTuple
 
 from mavboat.link.endpoint import Endpoint
 from mavboat.link.router import Router
@@ -31,8 +31,7 @@ _OVERRIDE_IGNORE = 65535
 _OVERRIDE_RELEASE = 0
 
 
-@dataclass(frozen=True)
-class Sticks:
+class Sticks(NamedTuple):
     """Normalised pilot demand: steering -1..1 (+ starboard), throttle 0..1, and where it came from."""
 
     steering: float

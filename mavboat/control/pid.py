@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import Generic, TypeVar
+from typing import Generic, NamedTuple, TypeVar
 
 T = TypeVar("T")
 
@@ -29,8 +29,7 @@ class PidGains:
     derivative_on_measurement: bool = False
 
 
-@dataclass(frozen=True)
-class PidTerms:
+class PidTerms(NamedTuple):
     """One step's terms, for the state log and PID_TUNING."""
 
     setpoint: float
