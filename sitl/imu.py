@@ -10,6 +10,7 @@ The magnetometer lives in sitl.magnetometer.
 
 import math
 from dataclasses import dataclass
+from typing import NamedTuple
 
 from sitl.frames import Vector3
 from sitl.constants import GRAVITY_M_S2
@@ -90,8 +91,7 @@ class InertialSensors:
         return accel, gyro, pressure_pa
 
 
-@dataclass(frozen=True, slots=True)
-class ImuReading:
+class ImuReading(NamedTuple):
     """One sample of the GY-80 board, as HIL_SENSOR carries it (SI units)."""
 
     time_s: float

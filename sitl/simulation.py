@@ -8,6 +8,7 @@ current time are computed once when the time is reached; the getters only return
 
 import math
 from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 
@@ -37,8 +38,7 @@ GPS_PERIOD_STEPS = 10
 """Steps between GPS fixes (10 Hz)."""
 
 
-@dataclass(frozen=True, slots=True)
-class Truth:
+class Truth(NamedTuple):
     """The true state at time_s, for scoring an autopilot (SI units, NED/FRD)."""
 
     time_s: float
