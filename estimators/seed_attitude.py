@@ -114,6 +114,8 @@ class SeedAttitudeEstimator:
         self._mag_hold_limit_s = self._config.mag_hold_limit_s
         self._max_healthy_variance_rad2 = self._config.max_healthy_angle_std_rad**2
         self._kalman = AngleBiasKalman(self._config.tuning, wraps=(False, False, True))
+        self._judged_variances: np.ndarray | None = None
+        self._variances_within_bound = False
         self._magnetometer = GatedMagnetometer(self._config.mag_calibration, self._config.mag_gate)
         self.reset()
 
@@ -194,15 +196,16 @@ class SeedAttitudeEstimator:
     ) -> AttitudeEstimate:
         roll_rad, pitch_rad, magnetic_heading_rad = angles
         variances = self._kalman.angle_variances_rad2
-        roll_variance, pitch_variance, heading_variance = variances.tolist()
-        bound = self._max_healthy_variance_rad2
+        if variances is not self._judged_variances:
+            # Settled, the filter hands out the same covariance every step: judge it once.
+            bound = self._max_healthy_variance_rad2
+            self._judged_variances = variances
+            self._variances_within_bound = all(v <= bound for v in variances.tolist())
         healthy = (
             inputs_valid
             and self._tilt_initialised
             and self._heading_initialised
-            and roll_variance <= bound
-            and pitch_variance <= bound
-            and heading_variance <= bound
+            and self._variances_within_bound
         )
         bias_array = np.array(biases)
         bias_array.flags.writeable = False

@@ -147,10 +147,13 @@ def _none_nan(value: float | None) -> float:
     return _NAN if value is None else value
 
 
-def state_row(vehicle: "Vehicle", now_s: float, truth: TruthSample | None) -> tuple[float, ...]:
-    """One row of ``STATE_COLUMNS`` from the vehicle just after its control step at ``now_s``."""
+def state_row(vehicle: "Vehicle", now_s: float, truth: TruthSample | None) -> list[float]:
+    """One row of ``STATE_COLUMNS`` from the vehicle just after its control step at ``now_s``.
+
+    A list extended group by group (extending a tuple would copy the row at every group).
+    """
     mode = vehicle.mode
-    row = (now_s, int(mode.number), 1 if vehicle.armed else 0)
+    row = [now_s, int(mode.number), 1 if vehicle.armed else 0]
 
     nav = vehicle.nav
     if nav is None:
