@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import argparse
 import os
+import statistics
 import socket
 import subprocess
 import sys
@@ -132,7 +133,9 @@ def _wait_sim_time(gcs, second: socket.socket, timeout_s: float, after_s: float 
 
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--seconds", type=float, default=15.0, help="wall time of each closed-loop run")
+    parser.add_argument("--seconds", type=float, default=10.0, help="wall time of each closed-loop run")
+    parser.add_argument("--repeat", type=int, default=3,
+                        help="runs per configuration; the median is printed with the range (a shared machine is noisy)")
     parser.add_argument("--lockstep-ms", type=int, nargs="+", default=[DEFAULT_LOCKSTEP_MS, 20],
                         help="lockstep frame lengths to run (mavboat sitl --lockstep-ms)")
     parser.add_argument("--core", type=int, default=0,
@@ -149,14 +152,19 @@ def main(argv: list[str] | None = None) -> int:
     print(f"physics step alone (baseline) : {step_s * 1e6:8.1f} us/step = {physics_rtf:8.0f}x real time")
     for lockstep_ms in args.lockstep_ms:
         label = f"lockstep {lockstep_ms} ms" + (" (default)" if lockstep_ms == DEFAULT_LOCKSTEP_MS else "")
-        fast = closed_loop(0.0, args.seconds, core, lockstep_ms)
-        print(f"{label}, --speedup 0 : {fast['rtf']:7.1f}x real time "
-              f"({fast['sim_s']:.0f} s simulated in {fast['wall_s']:.0f} s); {fast['rtf'] / physics_rtf:.3f} of the baseline; "
-              f"CPU per simulated second: vehicle {fast['vehicle_cpu'] / fast['rtf'] * 1e3:5.2f} ms, "
-              f"simulator {fast['sitl_cpu'] / fast['rtf'] * 1e3:5.2f} ms")
-        real = closed_loop(1.0, args.seconds, core, lockstep_ms)
-        print(f"{label}, --speedup 1 : {real['rtf']:7.3f}x real time; "
-              f"CPU: vehicle {real['vehicle_cpu'] * 100:5.2f} % of a core, simulator {real['sitl_cpu'] * 100:5.2f} %")
+        fast = [closed_loop(0.0, args.seconds, core, lockstep_ms) for _ in range(args.repeat)]
+        rtf = [run["rtf"] for run in fast]
+        middle = fast[rtf.index(statistics.median_low(rtf))]
+        print(f"{label}, --speedup 0 : {middle['rtf']:7.1f}x real time (median of {args.repeat} runs of "
+              f"{args.seconds:.0f} s, range {min(rtf):.1f}-{max(rtf):.1f}); {middle['rtf'] / physics_rtf:.3f} of the "
+              f"baseline; CPU per simulated second: vehicle {middle['vehicle_cpu'] / middle['rtf'] * 1e3:5.2f} ms, "
+              f"simulator {middle['sitl_cpu'] / middle['rtf'] * 1e3:5.2f} ms")
+        real = [closed_loop(1.0, args.seconds, core, lockstep_ms) for _ in range(args.repeat)]
+        share = [run["vehicle_cpu"] for run in real]
+        middle = real[share.index(statistics.median_low(share))]
+        print(f"{label}, --speedup 1 : {middle['rtf']:7.3f}x real time; CPU: vehicle {middle['vehicle_cpu'] * 100:5.2f} % "
+              f"of a core (median, range {min(share) * 100:.2f}-{max(share) * 100:.2f}), "
+              f"simulator {middle['sitl_cpu'] * 100:5.2f} %")
     return 0
 
 

@@ -23,8 +23,8 @@ class AttitudeEstimate(NamedTuple):
         Heading of the bow from true north, clockwise positive, rad in (-pi, pi].
     roll_rate_rad_s, pitch_rate_rad_s, yaw_rate_rad_s : float
         Gyro rates about body x, y, z with the estimated bias removed, rad/s.
-    gyro_bias_rad_s : ndarray, shape (3,)
-        Estimated gyro bias about body x, y, z, rad/s (read-only).
+    gyro_bias_rad_s : tuple of 3 floats
+        Estimated gyro bias about body x, y, z, rad/s.
     angle_variances_rad2 : ndarray, shape (3,)
         Variances of roll, pitch and yaw, rad^2 (read-only).
     mag_accepted : bool
@@ -40,7 +40,7 @@ class AttitudeEstimate(NamedTuple):
     roll_rate_rad_s: float
     pitch_rate_rad_s: float
     yaw_rate_rad_s: float
-    gyro_bias_rad_s: np.ndarray
+    gyro_bias_rad_s: tuple[float, float, float]
     angle_variances_rad2: np.ndarray
     mag_accepted: bool
     healthy: bool

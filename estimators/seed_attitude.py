@@ -207,8 +207,6 @@ class SeedAttitudeEstimator:
             and self._heading_initialised
             and self._variances_within_bound
         )
-        bias_array = np.array(biases)
-        bias_array.flags.writeable = False
         roll_rate, pitch_rate, yaw_rate = self._rates_rad_s
         return AttitudeEstimate(
             roll_rad,
@@ -217,7 +215,7 @@ class SeedAttitudeEstimator:
             roll_rate,
             pitch_rate,
             yaw_rate,
-            bias_array,
+            (biases[0], biases[1], biases[2]),
             variances,
             mag_accepted,
             healthy,

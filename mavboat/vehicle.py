@@ -585,6 +585,7 @@ class Vehicle:
             ahrs=est is not None and bool(est.healthy),
             rc=self.pilot.rc_fresh(now_s),
             battery=self.battery is not None and not {Failsafe.BATTERY_LOW, Failsafe.BATTERY_CRITICAL} & self.failsafes.active,
+            prearm=self.health.prearm,  # the last verdict, replaced below only when it changes
         )
         self.health = health
         prearm = not self.prearm_failures()

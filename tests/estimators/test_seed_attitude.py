@@ -338,8 +338,10 @@ def test_estimate_arrays_are_read_only() -> None:
     estimate = SeedAttitudeEstimator().update(
         np.array([0.0, 0.0, -9.81]), np.zeros(3), None, DT_S, 0.0
     )
+    with pytest.raises(TypeError):
+        estimate.gyro_bias_rad_s[0] = 1.0  # type: ignore[index]
     with pytest.raises(ValueError):
-        estimate.gyro_bias_rad_s[0] = 1.0
+        estimate.angle_variances_rad2[0] = 1.0
     with pytest.raises(AttributeError):
         estimate.healthy = True  # type: ignore[misc]
 
@@ -359,7 +361,7 @@ def test_estimate_arrays_keep_their_values_through_later_updates() -> None:
         estimate = estimator.update(accel[k], gyro[k], sample, DT_S, DECLINATION_RAD)
         if k % 97 == 0:
             kept.append(
-                (estimate, estimate.gyro_bias_rad_s.copy(), estimate.angle_variances_rad2.copy())
+                (estimate, tuple(estimate.gyro_bias_rad_s), estimate.angle_variances_rad2.copy())
             )
     for estimate, biases, variances in kept:
         np.testing.assert_array_equal(estimate.gyro_bias_rad_s, biases)
