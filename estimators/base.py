@@ -25,8 +25,8 @@ class AttitudeEstimate(NamedTuple):
         Gyro rates about body x, y, z with the estimated bias removed, rad/s.
     gyro_bias_rad_s : tuple of 3 floats
         Estimated gyro bias about body x, y, z, rad/s.
-    angle_variances_rad2 : ndarray, shape (3,)
-        Variances of roll, pitch and yaw, rad^2 (read-only).
+    angle_variances_rad2 : tuple of 3 floats
+        Variances of roll, pitch and yaw, rad^2.
     mag_accepted : bool
         The magnetometer sample of this update passed calibration and gating.
     healthy : bool
@@ -41,7 +41,7 @@ class AttitudeEstimate(NamedTuple):
     pitch_rate_rad_s: float
     yaw_rate_rad_s: float
     gyro_bias_rad_s: tuple[float, float, float]
-    angle_variances_rad2: np.ndarray
+    angle_variances_rad2: tuple[float, float, float]
     mag_accepted: bool
     healthy: bool
 

@@ -115,6 +115,7 @@ class SeedAttitudeEstimator:
         self._max_healthy_variance_rad2 = self._config.max_healthy_angle_std_rad**2
         self._kalman = AngleBiasKalman(self._config.tuning, wraps=(False, False, True))
         self._judged_variances: np.ndarray | None = None
+        self._variances = (math.nan, math.nan, math.nan)
         self._variances_within_bound = False
         self._magnetometer = GatedMagnetometer(self._config.mag_calibration, self._config.mag_gate)
         self.reset()
@@ -195,12 +196,14 @@ class SeedAttitudeEstimator:
         self, angles: list[float], biases: list[float], mag_accepted: bool, inputs_valid: bool
     ) -> AttitudeEstimate:
         roll_rad, pitch_rad, magnetic_heading_rad = angles
-        variances = self._kalman.angle_variances_rad2
-        if variances is not self._judged_variances:
-            # Settled, the filter hands out the same covariance every step: judge it once.
+        covariance_view = self._kalman.angle_variances_rad2
+        if covariance_view is not self._judged_variances:
+            # Settled, the filter hands out the same covariance every step: read and judge it once.
             bound = self._max_healthy_variance_rad2
-            self._judged_variances = variances
-            self._variances_within_bound = all(v <= bound for v in variances.tolist())
+            self._judged_variances = covariance_view
+            roll_variance, pitch_variance, heading_variance = covariance_view.tolist()
+            self._variances = (roll_variance, pitch_variance, heading_variance)
+            self._variances_within_bound = all(v <= bound for v in self._variances)
         healthy = (
             inputs_valid
             and self._tilt_initialised
@@ -216,7 +219,7 @@ class SeedAttitudeEstimator:
             pitch_rate,
             yaw_rate,
             (biases[0], biases[1], biases[2]),
-            variances,
+            self._variances,
             mag_accepted,
             healthy,
         )

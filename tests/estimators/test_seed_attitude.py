@@ -340,8 +340,8 @@ def test_estimate_arrays_are_read_only() -> None:
     )
     with pytest.raises(TypeError):
         estimate.gyro_bias_rad_s[0] = 1.0  # type: ignore[index]
-    with pytest.raises(ValueError):
-        estimate.angle_variances_rad2[0] = 1.0
+    with pytest.raises(TypeError):
+        estimate.angle_variances_rad2[0] = 1.0  # type: ignore[index]
     with pytest.raises(AttributeError):
         estimate.healthy = True  # type: ignore[misc]
 
@@ -361,7 +361,7 @@ def test_estimate_arrays_keep_their_values_through_later_updates() -> None:
         estimate = estimator.update(accel[k], gyro[k], sample, DT_S, DECLINATION_RAD)
         if k % 97 == 0:
             kept.append(
-                (estimate, tuple(estimate.gyro_bias_rad_s), estimate.angle_variances_rad2.copy())
+                (estimate, tuple(estimate.gyro_bias_rad_s), tuple(estimate.angle_variances_rad2))
             )
     for estimate, biases, variances in kept:
         np.testing.assert_array_equal(estimate.gyro_bias_rad_s, biases)
