@@ -20,7 +20,8 @@ from typing import Callable
 
 import mavboat  # noqa: F401  (MAVLink 2 before pymavlink loads)
 from mavboat.clock import SimClock
-from mavboat.hal.sitl import HilBackend
+from mavboat.hal.sitl import ACTUATOR_LAYOUT, HilBackend
+from mavboat.link.wire import FrameEncoder, FrameSplitter
 from mavboat.link.router import Router
 from mavboat.logs.recorder import RunRecorder
 from mavboat.logs.state_columns import STATE_COLUMNS, state_row
@@ -39,10 +40,17 @@ class _Wire:
     url = "in-process"
 
     def __init__(self) -> None:
-        self.last = None
+        self.last = b""
+        self.encoder = FrameEncoder(1, 1)
+        self._layout = ACTUATOR_LAYOUT
 
-    def send(self, msg) -> None:
-        self.last = msg
+    def send(self, packet: bytes) -> None:
+        self.last = packet
+
+    def controls(self) -> list[float]:
+        """The controls of the last HIL_ACTUATOR_CONTROLS sent."""
+        ((_, _, payload),) = FrameSplitter({self._layout.msgid: self._layout}).frames(self.last)
+        return list(self._layout.decode(payload).controls)
 
     def receive(self) -> list:
         return []
@@ -67,7 +75,7 @@ def _sailing_vehicle(state_dir: Path, seconds: float) -> Vehicle:
     def step() -> None:
         events = [e for e in (backend.convert(m.get_msgId(), m) for m in sensor_messages(sim)) if e is not None]
         vehicle.on_events(events)
-        sim.step(*commands_from_controls(list(wire.last.controls)))
+        sim.step(*commands_from_controls(wire.controls()))
 
     while vehicle.prearm_failures() and sim.time_s < 30.0:
         step()
@@ -96,14 +104,15 @@ def main(argv: list[str] | None = None) -> int:
         vehicle = _sailing_vehicle(folder / "state", 60.0)
         now = vehicle.clock.now_s()
         truth = TruthReceiver(None)
-        recorder = RunRecorder(folder, lambda: 1.7e9 + vehicle.clock.now_s(), truth.poll, {"bench": True})
+        recorder = RunRecorder(folder, lambda: 1.7e9 + vehicle.clock.now_s(), lambda: truth.latest, {"bench": True})
         message = mavlink.MAVLink_attitude_message(1234, 0.1, 0.2, 0.3, 0.01, 0.02, 0.03)
         message.pack(mavlink.MAVLink(None, 1, 1))
         figures = (
             ("state row read off the vehicle", lambda: state_row(vehicle, now, None)),
             ("row appended to the state log (blocks amortised)",
              lambda: recorder.state_log.append(state_row(vehicle, now, None))),
-            ("whole recorder hook (truth socket drained)", lambda: recorder.record(vehicle, now)),
+            ("whole recorder hook (one state row)", lambda: recorder.record(vehicle, now)),
+            ("truth socket drained (once per lockstep frame)", truth.poll),
             ("message into the tlog", lambda: recorder.tlog.record(message, LINK_SENT)),
         )
         print(f"mavboat logs: cost of recording, {args.rows} calls each")
