@@ -12,41 +12,14 @@ import os
 os.environ.setdefault("MAVLINK20", "1")
 
 from mavboat.clock import SimClock
-from mavboat.hal.sitl import HilBackend
+from mavboat.hal.sitl import HilBackend, InProcessHilLink
 from mavboat.link.endpoint import Endpoint
 from mavboat.link.router import Router
-from mavboat.link.wire import FrameEncoder
 from mavboat.mavlink import DIALECT, mavlink, mavutil
 from mavboat.vehicle import Vehicle, VehicleConfig
 from sitl.hil import commands_from_controls, sensor_messages
 from sitl.scenario import Scenario
 from sitl.simulation import Simulation
-
-
-class _Wire:
-    """Stands for the HIL socket: keeps the frames the vehicle sends."""
-
-    fd = None
-    url = "in-process"
-
-    def __init__(self) -> None:
-        self.sent: list[bytes] = []
-        self.encoder = FrameEncoder(1, 1)
-        self._parser = mavlink.MAVLink(None)
-
-    def send(self, packet: bytes) -> None:
-        self.sent.append(packet)
-
-    def last_reply(self) -> mavlink.MAVLink_message:
-        """The last frame sent, decoded by pymavlink (an independent check of the encoder)."""
-        (reply,) = self._parser.parse_buffer(self.sent[-1])
-        return reply
-
-    def receive(self) -> list:
-        return []
-
-    def close(self) -> None:
-        pass
 
 
 class ClosedLoop:
@@ -57,7 +30,8 @@ class ClosedLoop:
         self.sim = Simulation(scenario or Scenario.default(), seed=seed)
         self.frame_steps = frame_steps
         self._command = (0.0, 0.0)
-        self.wire = _Wire()
+        self.wire = InProcessHilLink()
+        self._reply_parser = mavlink.MAVLink(None)
         self.backend = HilBackend(self.wire)
         self.gcs_endpoint = Endpoint.open("udpin:127.0.0.1:0", 1, 1, 0, allow_any_port=True)
         self.vehicle = Vehicle(VehicleConfig(state_dir=state_dir), SimClock(), self.backend,
@@ -101,9 +75,10 @@ class ClosedLoop:
                 self._physics_step()
             messages += sensor_messages(self.sim)
         events = [e for e in (self.backend.convert(m.get_msgId(), m) for m in messages) if e is not None]
+        self.wire.last = None
         self.vehicle.on_events(events)
-        reply = self.wire.last_reply()
-        self.wire.sent.clear()
+        assert self.wire.last is not None, "the vehicle did not answer the frame"
+        (reply,) = self._reply_parser.parse_buffer(self.wire.last)  # pymavlink: an independent decoder
         self._command = commands_from_controls(list(reply.controls))
         self._physics_step()
 

@@ -154,6 +154,34 @@ class HilLink:
         self._sock.close()
 
 
+class InProcessHilLink:
+    """A HIL link inside one process (tests, benchmarks): keeps the last frame the vehicle sent.
+
+    The simulator's messages go to ``HilBackend.convert`` directly, so nothing is received here.
+    """
+
+    fd = None
+    url = "in-process"
+
+    def __init__(self, sysid: int = 1, compid: int = 1) -> None:
+        self.encoder = FrameEncoder(sysid, compid)
+        self.last: bytes | None = None
+
+    def send(self, packet: bytes) -> None:
+        self.last = packet
+
+    def receive(self) -> list[tuple[int, bytes, bytes]]:
+        return []
+
+    def last_controls(self) -> tuple[float, ...]:
+        """controls[] of the last HIL_ACTUATOR_CONTROLS sent."""
+        ((_, _, payload),) = FrameSplitter({ACTUATOR_LAYOUT.msgid: ACTUATOR_LAYOUT}).frames(self.last or b"")
+        return ACTUATOR_LAYOUT.decode(payload).controls
+
+    def close(self) -> None:
+        pass
+
+
 class HilBackend:
     """Listens on a HIL port for the simulator and answers it in lockstep."""
 

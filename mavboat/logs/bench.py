@@ -20,8 +20,7 @@ from typing import Callable
 
 import mavboat  # noqa: F401  (MAVLink 2 before pymavlink loads)
 from mavboat.clock import SimClock
-from mavboat.hal.sitl import ACTUATOR_LAYOUT, HilBackend
-from mavboat.link.wire import FrameEncoder, FrameSplitter
+from mavboat.hal.sitl import HilBackend, InProcessHilLink
 from mavboat.link.router import Router
 from mavboat.logs.recorder import RunRecorder
 from mavboat.logs.state_columns import STATE_COLUMNS, state_row
@@ -33,32 +32,6 @@ from mavboat.modes import ModeNumber
 from mavboat.vehicle import CONTROL_RATE_HZ, Vehicle, VehicleConfig
 
 
-class _Wire:
-    """Stands for the HIL socket in process: keeps the vehicle's last answer."""
-
-    fd = None
-    url = "in-process"
-
-    def __init__(self) -> None:
-        self.last = b""
-        self.encoder = FrameEncoder(1, 1)
-        self._layout = ACTUATOR_LAYOUT
-
-    def send(self, packet: bytes) -> None:
-        self.last = packet
-
-    def controls(self) -> list[float]:
-        """The controls of the last HIL_ACTUATOR_CONTROLS sent."""
-        ((_, _, payload),) = FrameSplitter({self._layout.msgid: self._layout}).frames(self.last)
-        return list(self._layout.decode(payload).controls)
-
-    def receive(self) -> list:
-        return []
-
-    def close(self) -> None:
-        pass
-
-
 def _sailing_vehicle(state_dir: Path, seconds: float) -> Vehicle:
     """A vehicle that has sailed ``seconds`` of the Lake Vicchio mission in AUTO."""
     from mission.lake_vicchio import lake_vicchio_mission
@@ -67,7 +40,7 @@ def _sailing_vehicle(state_dir: Path, seconds: float) -> Vehicle:
     from sitl.simulation import Simulation
 
     sim = Simulation(Scenario.default(), seed=1)
-    wire = _Wire()
+    wire = InProcessHilLink()
     backend = HilBackend(wire)
     vehicle = Vehicle(VehicleConfig(state_dir=state_dir), SimClock(), backend, Router([], 1, 1))
     vehicle.mission_service.replace(lake_vicchio_mission())
@@ -75,7 +48,7 @@ def _sailing_vehicle(state_dir: Path, seconds: float) -> Vehicle:
     def step() -> None:
         events = [e for e in (backend.convert(m.get_msgId(), m) for m in sensor_messages(sim)) if e is not None]
         vehicle.on_events(events)
-        sim.step(*commands_from_controls(wire.controls()))
+        sim.step(*commands_from_controls(wire.last_controls()))
 
     while vehicle.prearm_failures() and sim.time_s < 30.0:
         step()
