@@ -18,7 +18,6 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Callable
 
-
 from mavboat import estimation, failsafe, fence, mission_runner, pilot
 from mavboat.clock import Clock, MonotonicClock
 from mavboat.control import speed, steering
@@ -536,7 +535,8 @@ class Vehicle:
                 steering = self.heading_controller.update(
                     setpoint.heading_rad, nav.yaw_rad, nav.rates_rad_s[2], nav.ground_speed_m_s, dt)
             rudder, self.steering_terms = steering.rudder, steering.terms
-        if setpoint.speed_m_s is not None and nav is not None:
+        holding_speed = setpoint.speed_m_s is not None and nav is not None
+        if holding_speed:
             if self.seed_baseline:
                 speed = self.seed_speed.update(setpoint.speed_m_s, nav.ground_speed_m_s, now_s)
             else:
@@ -546,8 +546,8 @@ class Vehicle:
             self._reset_controllers()
         if not self.armed:
             self.actuators = ActuatorCommand.safe()
-            if setpoint.speed_m_s is not None and nav is not None:
-                self._reset_controllers()  # nothing winds up while the outputs are held safe
+            if holding_speed:  # otherwise just reset above; nothing winds up while the outputs are held safe
+                self._reset_controllers()
         else:
             self.actuators = ActuatorCommand(
                 rudder=_clamp(rudder, -1.0), throttle=_clamp(throttle, 0.0),

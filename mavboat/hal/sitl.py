@@ -166,6 +166,7 @@ class InProcessHilLink:
     def __init__(self, sysid: int = 1, compid: int = 1) -> None:
         self.encoder = FrameEncoder(sysid, compid)
         self.last: bytes | None = None
+        self._replies = FrameSplitter({ACTUATOR_LAYOUT.msgid: ACTUATOR_LAYOUT})
 
     def send(self, packet: bytes) -> None:
         self.last = packet
@@ -175,7 +176,7 @@ class InProcessHilLink:
 
     def last_controls(self) -> tuple[float, ...]:
         """controls[] of the last HIL_ACTUATOR_CONTROLS sent."""
-        ((_, _, payload),) = FrameSplitter({ACTUATOR_LAYOUT.msgid: ACTUATOR_LAYOUT}).frames(self.last or b"")
+        ((_, _, payload),) = self._replies.frames(self.last or b"")
         return ACTUATOR_LAYOUT.decode(payload).controls
 
     def close(self) -> None:

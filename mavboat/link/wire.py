@@ -52,7 +52,6 @@ class PayloadLayout:
 
     def __init__(self, message_class: type[mavlink.MAVLink_message]) -> None:
         self.msgid: int = message_class.id
-        self.name: str = message_class.msgname
         self.crc_extra_byte = bytes((message_class.crc_extra,))
         self._unpack = message_class.unpacker.unpack
         self._pack = message_class.unpacker.pack
