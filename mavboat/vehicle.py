@@ -470,10 +470,15 @@ class Vehicle:
 
     # ------------------------------------------------------------------ the loop
     def on_events(self, events) -> None:
-        """Take a batch of sensor events; then answer the backend once (one lockstep frame)."""
+        """Take a batch of sensor events; then answer the backend once (one lockstep frame).
+
+        What the frame has for the ground stations goes out first, one write per link; the
+        answer to the simulator goes last, as it lets simulated time move on.
+        """
         ticked = False
-        for event in events:
-            ticked = self.on_event(event) or ticked
+        with self.router.batch:
+            for event in events:
+                ticked = self.on_event(event) or ticked
         if ticked:
             self.backend.write(self.actuators, self.armed)
 

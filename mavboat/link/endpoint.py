@@ -11,6 +11,7 @@ import errno
 import logging
 from dataclasses import dataclass, field
 
+from mavboat.link.wire import FrameEncoder
 from mavboat.mavlink import DIALECT, mavlink, mavutil
 
 logger = logging.getLogger(__name__)
@@ -19,6 +20,9 @@ _NETWORK_SCHEMES = ("udpout", "udpin", "udp", "tcpin", "tcp", "udpbcast")
 DEFAULT_SERIAL_BAUD = 57600
 # Upper bound on one drain, so that a flood on one link cannot starve the loop.
 _MAX_MESSAGES_PER_DRAIN = 500
+# Frames held for one write are sent once they reach this many bytes: a datagram stays
+# within one Ethernet or Wi-Fi frame (1500 bytes less the IP and UDP headers).
+MAX_WRITE_BYTES = 1400
 
 
 class LinkError(Exception):
@@ -66,14 +70,21 @@ class LinkStats:
 
 @dataclass
 class Endpoint:
-    """An open MAVLink connection with its own sequence numbers and stream rates."""
+    """An open MAVLink connection with its own sequence numbers and stream rates.
+
+    Frames to send are queued (``queue``) and written together (``flush``): the vehicle
+    sends what one loop pass produced in one write, so one datagram on UDP, as ArduPilot
+    does; every MAVLink parser takes several frames from one datagram.
+    """
 
     url: str
     conn: mavutil.mavfile
     index: int
+    encoder: FrameEncoder
     stats: LinkStats = field(default_factory=LinkStats)
     # message name -> interval in seconds (0 disables) as asked by this link's ground station
     stream_intervals_s: dict[str, float] = field(default_factory=dict)
+    _outbox: bytearray = field(default_factory=bytearray, repr=False)
 
     @classmethod
     def open(cls, url: str, sysid: int, compid: int, index: int, allow_any_port: bool = False) -> "Endpoint":
@@ -101,7 +112,7 @@ class Endpoint:
         except Exception as exc:  # pyserial and socket.gaierror land here
             raise LinkError(f"{url}: {exc}") from None
         conn.mav.robust_parsing = True
-        return cls(url=url, conn=conn, index=index)
+        return cls(url=url, conn=conn, index=index, encoder=FrameEncoder(sysid, compid))
 
     @property
     def fd(self) -> int | None:
@@ -118,11 +129,22 @@ class Endpoint:
         except (OSError, AttributeError, TypeError, IndexError):
             return None
 
-    def send(self, msg: mavlink.MAVLink_message) -> None:
-        """Pack ``msg`` with this link's sequence number (and signature) and write it."""
+    def queue(self, frame: bytes) -> None:
+        """Hold ``frame`` (one whole MAVLink frame) for the next write."""
+        outbox = self._outbox
+        if len(outbox) + len(frame) > MAX_WRITE_BYTES:
+            self.flush()
+        outbox += frame
+        self.stats.sent += 1
+
+    def flush(self) -> None:
+        """Write the queued frames, if any."""
+        if not self._outbox:
+            return
+        data = bytes(self._outbox)
+        self._outbox.clear()
         try:
-            self.conn.mav.send(msg)
-            self.stats.sent += 1
+            self.conn.write(data)
         except OSError as exc:
             # A ground station that went away (ECONNREFUSED on UDP) must not stop the boat.
             logger.debug("send on %s failed: %s", self.url, exc)
@@ -150,8 +172,9 @@ class Endpoint:
         return messages
 
     def close(self) -> None:
-        """Release the socket or port."""
+        """Send what is queued, then release the socket or port."""
         try:
+            self.flush()
             self.conn.close()
         except Exception:  # closing a half-open serial port can raise; nothing to keep
             pass

@@ -4,19 +4,44 @@ from __future__ import annotations
 
 import logging
 from collections import defaultdict
-from typing import Callable, Iterable
+from typing import Callable, Iterable, Sequence
 
 from mavboat.link.endpoint import Endpoint
+from mavboat.link.wire import MessagePayloads
 from mavboat.mavlink import mavlink
 
 logger = logging.getLogger(__name__)
 
+_CRC_EXTRA_BYTES = tuple(bytes((value,)) for value in range(256))
+
 Handler = Callable[[Endpoint, mavlink.MAVLink_message], None]
-Tap = Callable[[str, Endpoint | None, mavlink.MAVLink_message], None]
+Tap = Callable[[str, Endpoint | None, mavlink.MAVLink_message, bytes | None], None]
+"""(direction "in" or "out", the link or None for several, the message, the frame sent or None)."""
+
+
+class _Batch:
+    """``with router.batch:`` holds every frame sent inside until the outermost block ends."""
+
+    def __init__(self, router: "Router") -> None:
+        self._router = router
+        self.depth = 0
+
+    def __enter__(self) -> None:
+        self.depth += 1
+
+    def __exit__(self, *exc) -> None:
+        self.depth -= 1
+        if not self.depth:
+            self._router.flush()
 
 
 class Router:
-    """Dispatches received messages by type; sends to one link or to all of them."""
+    """Dispatches received messages by type; sends to one link or to all of them.
+
+    A message is packed once and framed per link (each link numbers its own frames).
+    Inside ``with router.batch:`` (one pass of the vehicle's loop) frames wait and each link
+    writes them in one go at the end; outside, every send is written at once.
+    """
 
     def __init__(self, endpoints: list[Endpoint], sysid: int, compid: int) -> None:
         self.endpoints = endpoints
@@ -24,47 +49,81 @@ class Router:
         self.compid = compid
         self._handlers: dict[str, list[Handler]] = defaultdict(list)
         self.taps: list[Tap] = []
+        self._payloads = MessagePayloads(sysid, compid)
+        self.batch = _Batch(self)
 
     def subscribe(self, msg_type: str, handler: Handler) -> None:
         """Call ``handler(endpoint, msg)`` for every received message of ``msg_type``."""
         self._handlers[msg_type].append(handler)
 
     def fds(self) -> list[int]:
-        """Descriptors of the links that can be waited on."""
+        """Descriptors of the links that can be waited on (a TCP link's changes when a client connects)."""
         return [fd for fd in (ep.fd for ep in self.endpoints) if fd is not None]
 
     def poll(self, readable: Iterable[int] | None = None) -> int:
-        """Drain the links (only those whose fd is in ``readable`` when given); return messages handled."""
+        """Drain the links (only those whose fd is in ``readable`` when given); return messages handled.
+
+        The replies go out together when the links have been read.
+        """
         handled = 0
         ready = set(readable) if readable is not None else None
-        for ep in self.endpoints:
-            if ready is not None and ep.fd is not None and ep.fd not in ready:
-                continue
-            for msg in ep.receive():
-                if msg.get_srcSystem() == self.sysid and msg.get_srcComponent() == self.compid:
-                    continue  # our own packets echoed back by a loop in the network
-                for tap in self.taps:
-                    tap("in", ep, msg)
-                for handler in self._handlers.get(msg.get_type(), ()):
-                    try:
-                        handler(ep, msg)
-                    except Exception:
-                        logger.exception("handler for %s failed on %s", msg.get_type(), ep.url)
-                handled += 1
+        with self.batch:
+            for ep in self.endpoints:
+                if ready is not None and ep.fd is not None and ep.fd not in ready:
+                    continue
+                for msg in ep.receive():
+                    if msg.get_srcSystem() == self.sysid and msg.get_srcComponent() == self.compid:
+                        continue  # our own packets echoed back by a loop in the network
+                    for tap in self.taps:
+                        tap("in", ep, msg, None)
+                    for handler in self._handlers.get(msg.get_type(), ()):
+                        try:
+                            handler(ep, msg)
+                        except Exception:
+                            logger.exception("handler for %s failed on %s", msg.get_type(), ep.url)
+                    handled += 1
         return handled
 
     def send(self, ep: Endpoint, msg: mavlink.MAVLink_message) -> None:
         """Send ``msg`` on one link (replies go to the link the request came from)."""
-        ep.send(msg)
-        for tap in self.taps:
-            tap("out", ep, msg)
+        self.send_to((ep,), msg, ep)
 
     def broadcast(self, msg: mavlink.MAVLink_message) -> None:
         """Send ``msg`` on every link."""
-        for ep in self.endpoints:
-            ep.send(msg)
+        self.send_to(self.endpoints, msg)
+
+    def send_to(self, endpoints: Sequence[Endpoint], msg: mavlink.MAVLink_message,
+                tapped_as: Endpoint | None = None) -> None:
+        """Send ``msg`` on each of ``endpoints``, packed once; the taps see it once, as sent on ``tapped_as``.
+
+        A message that cannot be packed (a field out of its type's range) is a programming
+        error: it is logged and dropped, and the loop goes on.
+        """
+        if not endpoints:
+            return
+        try:
+            payload = self._payloads.payload(msg)
+        except Exception:
+            logger.exception("cannot pack %s; not sent", msg.get_type())
+            return
+        message_class = type(msg)  # not msg.id: STATUSTEXT has a field of that name
+        msgid, crc_extra_byte = message_class.id, _CRC_EXTRA_BYTES[message_class.crc_extra]
+        first = None
+        for ep in endpoints:
+            frame = ep.encoder.frame(msgid, crc_extra_byte, payload)
+            ep.queue(frame)
+            if first is None:
+                first = frame
         for tap in self.taps:
-            tap("out", None, msg)
+            tap("out", tapped_as, msg, first)
+        if not self.batch.depth:
+            for ep in endpoints:
+                ep.flush()
+
+    def flush(self) -> None:
+        """Write what every link has queued."""
+        for ep in self.endpoints:
+            ep.flush()
 
     def is_for_us(self, msg: mavlink.MAVLink_message, component_field: bool = True) -> bool:
         """True when ``msg`` targets this vehicle (or everyone)."""

@@ -102,9 +102,17 @@ class TlogWriter:
         if len(buffer) >= self._flush_bytes or time.monotonic() - self._last_flush_wall_s >= self._flush_interval_s:
             self.flush()
 
-    def tap(self, direction: str, endpoint: Endpoint | None, msg: mavlink.MAVLink_message) -> None:
-        """``Router.taps`` hook: messages received from and sent to the ground-station links."""
-        self.record(msg, LINK_SENT if direction == "out" else LINK_GROUND_STATION)
+    def tap(self, direction: str, endpoint: Endpoint | None, msg: mavlink.MAVLink_message,
+            frame: bytes | None = None) -> None:
+        """``Router.taps`` hook: messages received from and sent to the ground-station links.
+
+        A message sent is logged as the frame that went out (``frame``), once however many
+        links it went out on.
+        """
+        if direction == "out" and frame is not None and msg.get_type() != "SETUP_SIGNING":
+            self.record_frames((frame,), LINK_SENT)
+        else:
+            self.record(msg, LINK_SENT if direction == "out" else LINK_GROUND_STATION)
 
     def flush(self) -> None:
         """Write what is buffered."""
@@ -169,9 +177,9 @@ class TappedLink:
         return self._link.encoder
 
     def send(self, packet: bytes) -> None:
-        """Send a frame on the wrapped link, then log it as sent."""
-        self._link.send(packet)
+        """Log a frame as sent, then send it on the wrapped link (last: the simulator goes on at once)."""
         self._tlog.record_frames((packet,), LINK_SENT)
+        self._link.send(packet)
 
     def close(self) -> None:
         self._link.close()

@@ -90,29 +90,31 @@ class Telemetry:
         self._earliest_due_s = 0.0
 
     def update(self, now_s: float) -> None:
-        """Send everything due at ``now_s``; each message is built at most once per call."""
+        """Send everything due at ``now_s``; a message due on several links is built and packed once."""
         if now_s + 1e-9 < self._earliest_due_s:
             return
         earliest = math.inf
-        built: dict[str, mavlink.MAVLink_message | None] = {}
-        for ep in self._router.endpoints:
-            for name in self._builders:
+        endpoints = self._router.endpoints
+        next_due = self._next_due
+        for name, builder in self._builders.items():
+            due_on = []
+            for ep in endpoints:
                 interval = self.interval_s(ep, name)
                 if interval <= 0:
                     continue
                 key = (ep.index, name)
-                due = self._next_due.get(key, 0.0)
+                due = next_due.get(key, 0.0)
                 if now_s + 1e-9 < due:
                     earliest = min(earliest, due)
                     continue
                 due = max(due + interval, now_s + 0.5 * interval) if due else now_s + interval
-                self._next_due[key] = due
+                next_due[key] = due
                 earliest = min(earliest, due)
-                if name not in built:
-                    built[name] = self._builders[name]()
-                msg = built[name]
+                due_on.append(ep)
+            if due_on:
+                msg = builder()
                 if msg is not None:
-                    self._router.send(ep, msg)
+                    self._router.send_to(due_on, msg, due_on[0] if len(due_on) == 1 else None)
         self._earliest_due_s = earliest
 
     def send_now(self, name: str, ep: Endpoint | None = None) -> bool:

@@ -8,7 +8,7 @@ import random
 import pytest
 
 from mavboat.hal.sitl import ACTUATOR_LAYOUT, HIL_LAYOUTS
-from mavboat.link.wire import FrameEncoder, FrameSplitter, PayloadLayout, layouts_for
+from mavboat.link.wire import FrameEncoder, FrameSplitter, MessagePayloads, PayloadLayout, layouts_for
 from mavboat.mavlink import mavlink
 
 
@@ -145,3 +145,56 @@ def test_payload_longer_than_known_is_cut_to_the_known_fields():
 def test_layouts_name_pymavlinks_fields(name):
     cls = getattr(mavlink, f"MAVLink_{name.lower()}_message")
     assert HIL_LAYOUTS[cls.id].record._fields == tuple(cls.ordered_fieldnames)
+
+
+_INTEGER_RANGES = {"int8_t": (-128, 127), "uint8_t": (0, 255), "int16_t": (-2**15, 2**15 - 1),
+                   "uint16_t": (0, 2**16 - 1), "int32_t": (-2**31, 2**31 - 1), "uint32_t": (0, 2**32 - 1),
+                   "int64_t": (-2**63, 2**63 - 1), "uint64_t": (0, 2**64 - 1)}
+
+
+def _field_value(rng: random.Random, field_type: str, length: int):
+    """A random value of one field, zero now and then so that payloads get truncated."""
+    if field_type == "char":
+        return bytes(rng.randrange(32, 127) for _ in range(rng.randrange(length + 1)))
+
+    def one():
+        if rng.random() < 0.3:
+            return 0.0 if field_type in ("float", "double") else 0
+        if field_type in ("float", "double"):
+            return rng.uniform(-1e4, 1e4)
+        low, high = _INTEGER_RANGES[field_type.removesuffix("_mavlink_version")]
+        return rng.randint(low, high)
+
+    return [one() for _ in range(length)] if length else one()
+
+
+def _random_of(rng: random.Random, cls):
+    lengths = dict(zip(cls.ordered_fieldnames, cls.array_lengths))
+    values = [_field_value(rng, field_type, lengths[name]) for name, field_type in zip(cls.fieldnames, cls.fieldtypes)]
+    return cls(*values)
+
+
+def test_payloads_framed_per_link_are_pymavlinks_frames_for_every_message_of_the_dialect():
+    """Every message type, numbers, arrays and text: payload packed once, framed with each link's sequence."""
+    rng = random.Random(11)
+    payloads = MessagePayloads(1, 1)
+    links = [(FrameEncoder(1, 1), mavlink.MAVLink(None, 1, 1)) for _ in range(2)]
+    links[1][1].seq = links[1][0]._seq = 200  # the two links number their frames apart
+    checked = 0
+    for cls in sorted(mavlink.mavlink_map.values(), key=lambda c: c.id):
+        for _ in range(3):
+            msg = _random_of(rng, cls)
+            payload = payloads.payload(msg)
+            for encoder, reference in links:
+                expected = msg.pack(reference)
+                reference.seq = (reference.seq + 1) % 256
+                assert encoder.frame(cls.id, bytes((cls.crc_extra,)), payload) == expected, cls.msgname
+            checked += 1
+    assert checked > 600  # the whole dialect, not a handful
+
+
+def test_statustext_is_framed_with_its_message_id_not_its_id_field():
+    msg = mavlink.MAVLink_statustext_message(mavlink.MAV_SEVERITY_INFO, b"hello", 7, 0)
+    frame = FrameEncoder(1, 1).frame(type(msg).id, bytes((msg.crc_extra,)), MessagePayloads(1, 1).payload(msg))
+    (parsed,) = mavlink.MAVLink(None).parse_buffer(frame)
+    assert parsed.get_type() == "STATUSTEXT" and parsed.text == "hello" and parsed.id == 7
