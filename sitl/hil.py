@@ -9,8 +9,10 @@ HIL_ACTUATOR_CONTROLS whose time_usec equals the frame's last HIL_SENSOR, ignori
 everything else. Time does not advance without it; the command is held for the next
 ``frame_steps`` steps (zero-order hold, as a servo frame holds it); the frame is sent again
 after each 0.5 s of silence, so the vehicle may start before or after the simulator. controls[2] is the
-rudder (-1..1, + turns to starboard), controls[3] the throttle (0..1). After the step,
-HIL_STATE_QUATERNION and SIM_STATE go to the optional truth endpoint at 25 Hz.
+rudder (-1..1, + turns to starboard), controls[3] the throttle (0..1). Every fourth step
+(25 Hz) yields HIL_STATE_QUATERNION and SIM_STATE for the optional truth endpoint; a frame's
+truth goes in one datagram just before the frame's own datagram, so a truth sample is at
+most one frame late and its reader finds one truth datagram per frame.
 
 The vehicle link is a bare UDP socket (sitl.udp_link: udpout or udpin URLs) and the
 truth link any pymavlink connection. Frames are written by sitl.mavlink_wire, byte for
@@ -192,6 +194,7 @@ class HilRunner:
         self._vehicle_writer = Mavlink2Writer(system_id, SITL_COMPONENT_ID)
         self._truth = truth
         self._truth_writer = Mavlink2Writer(system_id, SITL_COMPONENT_ID)
+        self._pending_truth: list[bytes] = []
         self._speedup = speedup
         self._clock = clock
         self._sleep = sleep
@@ -212,16 +215,23 @@ class HilRunner:
                 for message_class, fields in sensor_payloads(sim):
                     frames.append(frame(message_class, fields))
             datagram = b"".join(frames)
+            self._send_truth()
             self._vehicle.send(datagram)
             rudder, throttle = self._await_controls(time_usec(sim.time_s), datagram)
             self._step(rudder, throttle)
             steps += 1
             self._pace()
+        self._send_truth()
 
     def _step(self, rudder: float, throttle: float) -> None:
         self._sim.step(rudder, throttle)
         if self._truth is not None and self._sim.step_index % TRUTH_PERIOD_STEPS == 0:
-            self._truth.write(frames_of(self._truth_writer, truth_payloads(self._sim)))
+            self._pending_truth.append(frames_of(self._truth_writer, truth_payloads(self._sim)))
+
+    def _send_truth(self) -> None:
+        if self._pending_truth:
+            self._truth.write(b"".join(self._pending_truth))
+            self._pending_truth.clear()
 
     def _await_controls(self, stamp: int, datagram: bytes) -> tuple[float, float]:
         vehicle = self._vehicle

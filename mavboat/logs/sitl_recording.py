@@ -65,7 +65,8 @@ class SitlRecording:
         anchor_unix_s = time.time() - clock.now_s()
         meta = {"program": "mavboat sitl", "version": __version__, "started_utc": started.isoformat(),
                 "tlog_anchor_unix_s": anchor_unix_s, "options": options}
-        self.truth = TruthReceiver(None, truth_url, sysid)  # first: a bad --truth leaves no run folder behind
+        # first: a bad --truth leaves no run folder behind
+        self.truth = TruthReceiver(None, truth_url, sysid, clock.now_s)
         try:
             self.folder = create_run_folder(log_root, started, meta)
             self.recorder = RunRecorder(self.folder, lambda: anchor_unix_s + clock.now_s(), self._latest_truth, meta,

@@ -13,6 +13,7 @@ import logging
 import math
 import socket
 from dataclasses import dataclass
+from typing import Callable
 
 from mavboat.link.endpoint import LinkError, normalise_url
 from mavboat.link.wire import FrameSplitter, layouts_for
@@ -25,6 +26,8 @@ TRUTH_MESSAGE_TYPES = ("HIL_STATE_QUATERNION", "SIM_STATE", "SIMSTATE")
 """Messages that carry a simulator's ground truth (mavboat's sitl, PX4's, ArduPilot's SITL), best first."""
 _TRUTH_LAYOUTS = layouts_for(getattr(mavlink, f"MAVLink_{name.lower()}_message") for name in TRUTH_MESSAGE_TYPES)
 _HIL_STATE_QUATERNION = mavlink.MAVLINK_MSG_ID_HIL_STATE_QUATERNION
+MAX_TRUTH_LAG_S = 0.2
+"""Truth older than this behind the vehicle's time means datagrams are queued: read on."""
 
 
 @dataclass(frozen=True)
@@ -93,6 +96,10 @@ class TruthReceiver:
         The user's ``--truth`` URL: each datagram is forwarded there as it came.
     sysid : int
         Source system for the relay connection.
+    vehicle_time_s : callable or None
+        The vehicle's time (simulated seconds). With it, a poll reads one datagram (the
+        simulator sends one per lockstep frame, before the frame) and more only while the
+        truth lags by over ``MAX_TRUTH_LAG_S``; without it, a poll reads all that waits.
 
     Raises
     ------
@@ -100,7 +107,9 @@ class TruthReceiver:
         When the relay URL cannot be opened.
     """
 
-    def __init__(self, tlog: TlogWriter | None, relay_url: str | None = None, sysid: int = 1) -> None:
+    def __init__(self, tlog: TlogWriter | None, relay_url: str | None = None, sysid: int = 1,
+                 vehicle_time_s: Callable[[], float] | None = None) -> None:
+        self._vehicle_time_s = vehicle_time_s
         self._socket = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
         self._socket.bind(("127.0.0.1", 0))
         self._socket.setblocking(False)
@@ -131,7 +140,11 @@ class TruthReceiver:
         return f"udpout:127.0.0.1:{self.port}"
 
     def poll(self) -> TruthSample | None:
-        """Take every waiting datagram (log it, relay it); return the newest truth known."""
+        """Take the waiting datagrams (log them, relay them); return the newest truth known.
+
+        One read per lockstep frame keeps up with the simulator, and saves the read that would
+        only find the socket empty; see ``vehicle_time_s``.
+        """
         while True:
             try:
                 data = self._socket.recv(65535)
@@ -151,6 +164,10 @@ class TruthReceiver:
             for msgid, _, payload in frames:
                 if msgid == _HIL_STATE_QUATERNION:
                     self.latest = truth_from_hil_state(_TRUTH_LAYOUTS[msgid].decode(payload))
+            latest = self.latest
+            if (self._vehicle_time_s is not None and latest is not None
+                    and latest.time_s >= self._vehicle_time_s() - MAX_TRUTH_LAG_S):
+                return latest
 
     def close(self) -> None:
         """Close the socket and the relay."""

@@ -84,6 +84,32 @@ def test_the_truth_stream_is_decoded_logged_and_relayed(tmp_path):
     assert record.link == LINK_TRUTH and record.msg.get_type() == "HIL_STATE_QUATERNION"
 
 
+def _truth_datagram(time_usec: int) -> bytes:
+    msg = mavlink.MAVLink_hil_state_quaternion_message(
+        time_usec, [1.0, 0.0, 0.0, 0.0], 0.0, 0.0, 0.0, 439364450, 114654000, 0, 0, 0, 0, 0, 0, 0, 0, 0)
+    return bytes(msg.pack(mavlink.MAVLink(None, 1, 25)))
+
+
+def test_with_the_vehicle_time_one_truth_datagram_is_read_per_frame_unless_truth_lags():
+    vehicle_time = {"s": 1.0}
+    receiver = TruthReceiver(None, vehicle_time_s=lambda: vehicle_time["s"])
+    sender = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+    try:
+        for time_s in (0.96, 1.0):
+            sender.sendto(_truth_datagram(int(time_s * 1e6)), ("127.0.0.1", receiver.port))
+        time.sleep(0.05)
+        assert receiver.poll().time_s == 0.96  # up to date: the next frame's datagram waits for the next frame
+        assert receiver.poll().time_s == 1.0
+        vehicle_time["s"] = 5.0
+        for time_s in (1.04, 1.08, 4.96):  # a backlog: truth 4 s behind the vehicle
+            sender.sendto(_truth_datagram(int(time_s * 1e6)), ("127.0.0.1", receiver.port))
+        time.sleep(0.05)
+        assert receiver.poll().time_s == 4.96  # read on until caught up
+    finally:
+        receiver.close()
+        sender.close()
+
+
 def test_the_progress_bar_draws_on_long_logs_only():
     stream = io.StringIO()
     bar = ProgressBar("reading", stream=stream, force=True, min_total_bytes=100, min_interval_s=0.0)
