@@ -4,8 +4,10 @@ Three figures in one run, on this machine as it is:
 1. the physics step alone, in process (the baseline: the fastest the simulation can go);
 2. the closed loop (``mavboat sitl --speedup 0``: simulator, HIL link, vehicle, telemetry),
    as a real-time factor and as a ratio to the baseline;
-3. the vehicle's share of one core at real-time pace (``--speedup 1``).
-Simulated time is read from the vehicle's telemetry; CPU time from /proc.
+3. the vehicle's share of one core at real-time pace (``--speedup 1``), beside the share of an
+   idle Python loop woken at the same rate (the baseline: the cost of waking alone).
+Simulated time is read from the vehicle's telemetry; CPU time from /proc (the scheduler's
+nanosecond count, not 10 ms ticks).
 """
 
 from __future__ import annotations
@@ -31,10 +33,37 @@ WARMUP_SIM_S = 20.0
 
 
 def _cpu_s(pid: int) -> float:
-    """User + system CPU seconds of process ``pid``."""
+    """CPU seconds of process ``pid``: the scheduler's own count (ns) where Linux has it, else user + system ticks."""
+    try:
+        total_ns = 0
+        for task in os.listdir(f"/proc/{pid}/task"):
+            with open(f"/proc/{pid}/task/{task}/schedstat") as handle:
+                total_ns += int(handle.read().split()[0])
+        return total_ns * 1e-9
+    except (OSError, ValueError, IndexError):
+        pass
     with open(f"/proc/{pid}/stat") as handle:
         fields = handle.read().rsplit(")", 1)[1].split()
     return (int(fields[11]) + int(fields[12])) / _CLOCK_TICKS
+
+
+def wake_baseline(period_s: float, wall_s: float, core: int | None) -> float:
+    """Share of a core of a Python process that only waits in select and wakes every ``period_s``.
+
+    The floor under the vehicle's figure at real-time pace: what being woken twenty times a
+    second costs on this machine before any work is done.
+    """
+    code = ("import select, time\n"
+            f"end = time.monotonic() + {wall_s + 2.0}\n"
+            f"while time.monotonic() < end: select.select([], [], [], {period_s})\n")
+    proc = subprocess.Popen([sys.executable, "-c", code], preexec_fn=_pin(core))
+    try:
+        time.sleep(1.0)
+        cpu0, wall0 = _cpu_s(proc.pid), time.monotonic()
+        time.sleep(wall_s)
+        return (_cpu_s(proc.pid) - cpu0) / (time.monotonic() - wall0)
+    finally:
+        proc.wait(wall_s + 10.0)
 
 
 def _children(pid: int) -> list[int]:
@@ -133,7 +162,9 @@ def _wait_sim_time(gcs, second: socket.socket, timeout_s: float, after_s: float 
 
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--seconds", type=float, default=10.0, help="wall time of each closed-loop run")
+    parser.add_argument("--seconds", type=float, default=10.0, help="wall time of each closed-loop run at --speedup 0")
+    parser.add_argument("--real-seconds", type=float, default=30.0,
+                        help="wall time of each run at real-time pace (the noisiest figure: longer runs)")
     parser.add_argument("--repeat", type=int, default=3,
                         help="runs per configuration; the median is printed with the range (a shared machine is noisy)")
     parser.add_argument("--lockstep-ms", type=int, nargs="+", default=[DEFAULT_LOCKSTEP_MS, 20],
@@ -159,12 +190,15 @@ def main(argv: list[str] | None = None) -> int:
               f"{args.seconds:.0f} s, range {min(rtf):.1f}-{max(rtf):.1f}); {middle['rtf'] / physics_rtf:.3f} of the "
               f"baseline; CPU per simulated second: vehicle {middle['vehicle_cpu'] / middle['rtf'] * 1e3:5.2f} ms, "
               f"simulator {middle['sitl_cpu'] / middle['rtf'] * 1e3:5.2f} ms")
-        real = [closed_loop(1.0, args.seconds, core, lockstep_ms) for _ in range(args.repeat)]
+        floor = statistics.median(wake_baseline(lockstep_ms * 1e-3, args.real_seconds, core)
+                                  for _ in range(args.repeat))
+        real = [closed_loop(1.0, args.real_seconds, core, lockstep_ms) for _ in range(args.repeat)]
         share = [run["vehicle_cpu"] for run in real]
         middle = real[share.index(statistics.median_low(share))]
         print(f"{label}, --speedup 1 : {middle['rtf']:7.3f}x real time; CPU: vehicle {middle['vehicle_cpu'] * 100:5.2f} % "
-              f"of a core (median, range {min(share) * 100:.2f}-{max(share) * 100:.2f}), "
-              f"simulator {middle['sitl_cpu'] * 100:5.2f} %")
+              f"of a core (median of {args.repeat} runs of {args.real_seconds:.0f} s, range "
+              f"{min(share) * 100:.2f}-{max(share) * 100:.2f}), simulator {middle['sitl_cpu'] * 100:5.2f} %; "
+              f"an idle Python loop woken every {lockstep_ms} ms (baseline): {floor * 100:.2f} %")
     return 0
 
 
