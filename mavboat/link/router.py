@@ -86,15 +86,14 @@ class Router:
 
     def send(self, ep: Endpoint, msg: mavlink.MAVLink_message) -> None:
         """Send ``msg`` on one link (replies go to the link the request came from)."""
-        self.send_to((ep,), msg, ep)
+        self.send_to((ep,), msg)
 
     def broadcast(self, msg: mavlink.MAVLink_message) -> None:
         """Send ``msg`` on every link."""
         self.send_to(self.endpoints, msg)
 
-    def send_to(self, endpoints: Sequence[Endpoint], msg: mavlink.MAVLink_message,
-                tapped_as: Endpoint | None = None) -> None:
-        """Send ``msg`` on each of ``endpoints``, packed once; the taps see it once, as sent on ``tapped_as``.
+    def send_to(self, endpoints: Sequence[Endpoint], msg: mavlink.MAVLink_message) -> None:
+        """Send ``msg`` on each of ``endpoints``, packed once; the taps see it once (with the link, if only one).
 
         A message that cannot be packed (a field out of its type's range) is a programming
         error: it is logged and dropped, and the loop goes on.
@@ -114,8 +113,9 @@ class Router:
             ep.queue(frame)
             if first is None:
                 first = frame
+        sent_on = endpoints[0] if len(endpoints) == 1 else None
         for tap in self.taps:
-            tap("out", tapped_as, msg, first)
+            tap("out", sent_on, msg, first)
         if not self.batch.depth:
             for ep in endpoints:
                 ep.flush()

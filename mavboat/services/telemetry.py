@@ -114,7 +114,7 @@ class Telemetry:
             if due_on:
                 msg = builder()
                 if msg is not None:
-                    self._router.send_to(due_on, msg, due_on[0] if len(due_on) == 1 else None)
+                    self._router.send_to(due_on, msg)
         self._earliest_due_s = earliest
 
     def send_now(self, name: str, ep: Endpoint | None = None) -> bool:
