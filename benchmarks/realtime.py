@@ -160,6 +160,12 @@ def _wait_sim_time(gcs, second: socket.socket, timeout_s: float, after_s: float 
     raise RuntimeError("no ATTITUDE from the vehicle")
 
 
+def _median_run(runs: list[dict[str, float]], key: str) -> tuple[dict[str, float], list[float]]:
+    """The run whose ``key`` is the (low) median, and every run's ``key``, for the printed range."""
+    values = [run[key] for run in runs]
+    return runs[values.index(statistics.median_low(values))], values
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--seconds", type=float, default=10.0, help="wall time of each closed-loop run at --speedup 0")
@@ -183,18 +189,15 @@ def main(argv: list[str] | None = None) -> int:
     print(f"physics step alone (baseline) : {step_s * 1e6:8.1f} us/step = {physics_rtf:8.0f}x real time")
     for lockstep_ms in args.lockstep_ms:
         label = f"lockstep {lockstep_ms} ms" + (" (default)" if lockstep_ms == DEFAULT_LOCKSTEP_MS else "")
-        fast = [closed_loop(0.0, args.seconds, core, lockstep_ms) for _ in range(args.repeat)]
-        rtf = [run["rtf"] for run in fast]
-        middle = fast[rtf.index(statistics.median_low(rtf))]
+        middle, rtf = _median_run([closed_loop(0.0, args.seconds, core, lockstep_ms) for _ in range(args.repeat)], "rtf")
         print(f"{label}, --speedup 0 : {middle['rtf']:7.1f}x real time (median of {args.repeat} runs of "
               f"{args.seconds:.0f} s, range {min(rtf):.1f}-{max(rtf):.1f}); {middle['rtf'] / physics_rtf:.3f} of the "
               f"baseline; CPU per simulated second: vehicle {middle['vehicle_cpu'] / middle['rtf'] * 1e3:5.2f} ms, "
               f"simulator {middle['sitl_cpu'] / middle['rtf'] * 1e3:5.2f} ms")
         floor = statistics.median(wake_baseline(lockstep_ms * 1e-3, args.real_seconds, core)
                                   for _ in range(args.repeat))
-        real = [closed_loop(1.0, args.real_seconds, core, lockstep_ms) for _ in range(args.repeat)]
-        share = [run["vehicle_cpu"] for run in real]
-        middle = real[share.index(statistics.median_low(share))]
+        middle, share = _median_run([closed_loop(1.0, args.real_seconds, core, lockstep_ms)
+                                     for _ in range(args.repeat)], "vehicle_cpu")
         print(f"{label}, --speedup 1 : {middle['rtf']:7.3f}x real time; CPU: vehicle {middle['vehicle_cpu'] * 100:5.2f} % "
               f"of a core (median of {args.repeat} runs of {args.real_seconds:.0f} s, range "
               f"{min(share) * 100:.2f}-{max(share) * 100:.2f}), simulator {middle['sitl_cpu'] * 100:5.2f} %; "
