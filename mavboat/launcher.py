@@ -17,7 +17,7 @@ import sys
 import tempfile
 import time
 from collections.abc import Callable
-from dataclasses import dataclass, replace
+from dataclasses import dataclass
 from pathlib import Path
 
 from mavboat.clock import SimClock
@@ -68,10 +68,13 @@ def _die_with_parent() -> None:
         pass
 
 
-def sitl_command(options: SitlOptions, hil_port: int) -> list[str]:
-    """The simulator's command line."""
+def sitl_command(options: SitlOptions, hil_port: int, recording: SitlRecording | None = None) -> list[str]:
+    """The simulator's command line; with ``recording``, the simulator writes its log into the run folder."""
     cmd = [sys.executable, "-m", "sitl", "--connect", f"udpout:127.0.0.1:{hil_port}",
            "--speedup", repr(options.speedup), "--sysid", str(options.sysid)]
+    if recording is not None:
+        cmd += ["--log", str(recording.simulator_log_path), "--log-epoch", repr(recording.anchor_unix_s),
+                "--log-max-mb", repr(recording.simulator_log_max_bytes / (1024 * 1024))]
     if options.home is not None:
         cmd += ["--home", ",".join(repr(v) for v in options.home)]
     if options.scenario is not None:
@@ -139,7 +142,7 @@ def run_sitl(options: SitlOptions) -> int:
     # The simulator's stderr goes to a file, not a pipe: a full pipe would stall it.
     child_stderr = tempfile.TemporaryFile()
     child = subprocess.Popen(
-        sitl_command(replace(options, truth=recording.simulator_truth_url), hil_port), stdin=subprocess.DEVNULL,
+        sitl_command(options, hil_port, recording), stdin=subprocess.DEVNULL,
         stdout=subprocess.DEVNULL, stderr=child_stderr, preexec_fn=_die_with_parent,
     )
     stopping = {"signal": None}
@@ -154,7 +157,7 @@ def run_sitl(options: SitlOptions) -> int:
             if stopping["signal"] is not None:
                 return 0
             raise LaunchError(_child_error(child, child_stderr))
-        backend = HilBackend(recording.tap(hil))
+        backend = HilBackend(hil)
         config = VehicleConfig(sysid=options.sysid, state_dir=options.state_dir)
         vehicle = _recorded_vehicle(config, clock, backend, endpoints, options.sysid, recording)
         print(f"mavboat: boat {options.sysid} sailing in SITL; ground stations on "
@@ -189,7 +192,7 @@ def run_sitl(options: SitlOptions) -> int:
 
 # ---------------------------------------------------------------- run logs (issue 5)
 def _start_recording(options: SitlOptions, clock: SimClock) -> SitlRecording:
-    """The run folder, tlog and state log of this run, and the truth socket the simulator sends to."""
+    """The run folder, tlog and state log of this run, and where the simulator's log goes."""
     root = options.log_dir if options.log_dir is not None else default_log_root(options.state_dir)
     recorded_options = {
         "home": options.home, "speedup": options.speedup,
@@ -197,9 +200,7 @@ def _start_recording(options: SitlOptions, clock: SimClock) -> SitlRecording:
         "truth": options.truth, "state_dir": str(options.state_dir), "sysid": options.sysid, "seed": options.seed,
     }
     try:
-        return SitlRecording(root, clock, options.sysid, options.truth, recorded_options)
-    except LinkError as exc:
-        raise LaunchError(str(exc)) from None
+        return SitlRecording(root, clock, options.sysid, recorded_options)
     except OSError as exc:
         flag = "--log-dir" if options.log_dir is not None else "--state-dir"
         raise LaunchError(f"{flag} {root}: cannot write the run logs: {exc.strerror or exc}") from None

@@ -1,6 +1,7 @@
 """``mavboat replay``: a recorded run's sensor data through the estimators again.
 
-The tlog of a SITL run holds every HIL_SENSOR and HIL_GPS the vehicle received; a tlog of
+The simulator's log of a SITL run holds every HIL_SENSOR and HIL_GPS the vehicle received, and
+the truth (read beside the run's tlog, on the same clock: ``mavboat.logs.run_folder``); a tlog of
 another autopilot holds SCALED_IMU or RAW_IMU (ArduPilot fills RAW_IMU in mG, mrad/s and
 mGauss, as SCALED_IMU) and GPS_RAW_INT, usually at a few hertz. They are fed, in the order
 they were received, to the vehicle's own ``StateEstimator`` with the parameters the log
@@ -25,9 +26,9 @@ from mavboat.estimation import MILLIGAUSS_TO_TESLA, StateEstimator
 from mavboat.hal.sitl import gps_from_hil, imu_from_hil
 from mavboat.logs.run_data import RunData, Series, load_run_files, run_from_state_log
 from mavboat.logs.run_folder import RunFiles, find_run_files
-from mavboat.logs.state_columns import ATTITUDE_COLUMNS, GPS_COLUMNS, NAV_COLUMNS, TIME_COLUMNS, TRUTH_COLUMNS
-from mavboat.logs.state_log import StateLogWriter, read_state_log
-from mavboat.logs.tlog_reader import ProgressCallback, iter_tlog
+from mavboat.logs.state_columns import ATTITUDE_COLUMNS, F4, F8, GPS_COLUMNS, NAV_COLUMNS, TIME_COLUMNS
+from mavboat.logs.state_log import ColumnSpec, StateLogWriter, read_state_log
+from mavboat.logs.tlog_reader import ProgressCallback, iter_tlog, iter_tlogs
 from mavboat.logs.truth import TruthSample, truth_from_hil_state
 from mavboat.metrics import Metrics, compute_metrics, max_abs, resample, rms, wrap_angle_rad
 from mavboat.params import ParamRegistry
@@ -39,6 +40,19 @@ GRAVITY_M_S2 = 9.80665
 _IMU_TYPES = ("HIL_SENSOR", "SCALED_IMU", "SCALED_IMU2", "RAW_IMU")
 _GPS_TYPES = ("HIL_GPS", "GPS_RAW_INT")
 _READ_TYPES = _IMU_TYPES + _GPS_TYPES + ("HIL_STATE_QUATERNION", "ATTITUDE")
+TRUTH_COLUMNS = (
+    ColumnSpec("truth_time_s", F8, "s", "time of the newest truth sample (NaN when the log has none)"),
+    ColumnSpec("truth_lat_deg", F8, "deg", "true latitude"),
+    ColumnSpec("truth_lon_deg", F8, "deg", "true longitude"),
+    ColumnSpec("truth_roll_rad", F4, "rad", "true roll"),
+    ColumnSpec("truth_pitch_rad", F4, "rad", "true pitch"),
+    ColumnSpec("truth_yaw_rad", F4, "rad", "true heading"),
+    ColumnSpec("truth_vel_north_m_s", F4, "m/s", "true velocity over ground, north"),
+    ColumnSpec("truth_vel_east_m_s", F4, "m/s", "true velocity over ground, east"),
+    ColumnSpec("truth_yaw_rate_rad_s", F4, "rad/s", "true body z rate"),
+    ColumnSpec("truth_water_speed_m_s", F4, "m/s", "true speed through the water"),
+)
+"""The simulator's truth beside each replayed estimate."""
 REPLAY_COLUMNS = (TIME_COLUMNS[0],) + NAV_COLUMNS + ATTITUDE_COLUMNS + GPS_COLUMNS + TRUTH_COLUMNS
 """What a replay writes: time, the estimate, the GPS and the truth (a subset of the state log's)."""
 _NO_TRUTH = (math.nan,) * len(TRUTH_COLUMNS)
@@ -140,7 +154,8 @@ def replay_run(files: RunFiles, output: Path, overrides: dict[str, float] | None
     ReplayError
         When there is no tlog, no IMU data in it, or an override is refused.
     """
-    if not files.tlogs:
+    logs = files.tlogs + files.simulator_logs
+    if not logs:
         raise ReplayError(f"{files.folder}: replay needs the run's .tlog (the state log has no raw sensor data)")
     problems: list[str] = []
     params = _parameters(overrides or {}, _logged_parameters(files.tlogs), problems)
@@ -155,8 +170,7 @@ def replay_run(files: RunFiles, output: Path, overrides: dict[str, float] | None
     imu_count = gps_count = 0
     attitude_rows: list[tuple[float, float, float]] = []  # (vehicle time, log time, yaw) of ATTITUDE
     try:
-        for path in files.tlogs:
-            for record in iter_tlog(path, _READ_TYPES, problems, progress):
+        for record in iter_tlogs(logs, _READ_TYPES, problems, progress):
                 msg = record.msg
                 kind = msg.get_type()
                 if first_unix_s is None:

@@ -1,7 +1,7 @@
 """`python -m sitl`: run the physics process against a vehicle's HIL port.
 
-Bad arguments or a bad scenario print one line, `sitl: error: <what>`, and exit with 2.
-SIGINT and SIGTERM stop the run with exit status 0.
+Bad arguments, a bad scenario, a link or a log that cannot be opened print one line,
+`sitl: error: <what>`, and exit with 2. SIGINT and SIGTERM stop the run with exit status 0.
 """
 
 import argparse
@@ -10,12 +10,15 @@ import logging
 import math
 import signal
 import sys
+import time
+from pathlib import Path
 from types import FrameType
 from typing import NoReturn
 
 from sitl.hil import DEFAULT_FRAME_STEPS, HilRunner, StopRequested, open_link
 from sitl.scenario import DEFAULT_SCENARIO_PATH, Scenario, ScenarioError, load_scenario, parse_scenario
 from sitl.simulation import Simulation
+from sitl.tlog import SimulatorLog
 from sitl.udp_link import UdpLink
 
 logger = logging.getLogger("sitl")
@@ -36,6 +39,12 @@ def _parser() -> argparse.ArgumentParser:
     parser.add_argument("--speedup", type=float, default=1.0, help="1 = real time, 0 = as fast as lockstep allows")
     parser.add_argument("--seed", type=int, help="random seed, overriding the scenario's")
     parser.add_argument("--sysid", type=int, default=1, help="MAVLink system id (default 1)")
+    parser.add_argument("--log", metavar="FILE", type=Path,
+                        help="record the HIL traffic and the truth in this new .tlog (sitl.tlog)")
+    parser.add_argument("--log-epoch", type=float, metavar="UNIX_S",
+                        help="UNIX time of simulation time 0 for the log's stamps (default: now)")
+    parser.add_argument("--log-max-mb", type=float, default=2048.0, metavar="MB",
+                        help="size at which the log stops (default 2048)")
     parser.add_argument("--frame-steps", type=int, default=DEFAULT_FRAME_STEPS,
                         help=f"physics steps per lockstep frame (default {DEFAULT_FRAME_STEPS}: {DEFAULT_FRAME_STEPS * 10} ms)")
     return parser
@@ -78,6 +87,10 @@ def main(argv: list[str] | None = None) -> int:
         _fail(f"--frame-steps must be within 1..10, got {args.frame_steps}")
     if not 1 <= args.sysid <= 255:
         _fail(f"--sysid must be within 1..255, got {args.sysid}")
+    if not (math.isfinite(args.log_max_mb) and args.log_max_mb > 0.0):
+        _fail(f"--log-max-mb must be a finite number > 0, got {args.log_max_mb}")
+    if args.log_epoch is not None and not math.isfinite(args.log_epoch):
+        _fail(f"--log-epoch must be a finite number, got {args.log_epoch}")
     try:
         scenario = _scenario(args)
     except ScenarioError as exc:
@@ -86,22 +99,35 @@ def main(argv: list[str] | None = None) -> int:
     signal.signal(signal.SIGINT, _stop)
     signal.signal(signal.SIGTERM, _stop)
     links = []
+    log = None
     try:
         try:
             vehicle = UdpLink.open(args.connect)
             links.append(vehicle)
-            truth = open_link(args.truth, args.sysid) if args.truth else None
-            if truth is not None:
-                links.append(truth)
         except (OSError, ValueError) as exc:
             _fail(f"cannot open link: {exc}")
+        truth = None
+        if args.truth:
+            try:
+                truth = open_link(args.truth, args.sysid)
+            except Exception as exc:  # pymavlink raises socket, serial and value errors alike
+                _fail(f"--truth {args.truth}: {exc}")
+            links.append(truth)
+        if args.log is not None:
+            epoch = time.time() if args.log_epoch is None else args.log_epoch
+            try:
+                log = SimulatorLog(args.log, epoch, int(args.log_max_mb * 1024 * 1024))
+            except OSError as exc:
+                _fail(f"--log {args.log}: {exc.strerror or exc}")
         sim = Simulation(scenario, seed=args.seed)
         seed = scenario.seed if args.seed is None else args.seed
         logger.info("HIL on %s, seed %d, speedup %g", args.connect, seed, args.speedup)
-        HilRunner(sim, vehicle, truth, args.speedup, args.sysid, frame_steps=args.frame_steps).run()
+        HilRunner(sim, vehicle, truth, args.speedup, args.sysid, frame_steps=args.frame_steps, log=log).run()
     except (StopRequested, KeyboardInterrupt):
         return 0
     finally:
+        if log is not None:
+            log.close()
         for link in links:
             link.close()
     return 0

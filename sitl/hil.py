@@ -12,7 +12,8 @@ after each 0.5 s of silence, so the vehicle may start before or after the simula
 rudder (-1..1, + turns to starboard), controls[3] the throttle (0..1). Every fourth step
 (25 Hz) yields HIL_STATE_QUATERNION and SIM_STATE for the optional truth endpoint; a frame's
 truth goes in one datagram just before the frame's own datagram, so a truth sample is at
-most one frame late and its reader finds one truth datagram per frame.
+most one frame late. With a ``SimulatorLog`` every HIL frame sent, every answer taken and
+every truth sample is also logged, stamped with its step's simulation time (sitl.tlog).
 
 The vehicle link is a bare UDP socket (sitl.udp_link: udpout or udpin URLs) and the
 truth link any pymavlink connection. Frames are written by sitl.mavlink_wire, byte for
@@ -38,6 +39,7 @@ from pymavlink.dialects.v20 import ardupilotmega as mavlink  # noqa: E402
 from sitl import hil_messages  # noqa: E402
 from sitl.mavlink_wire import Fields, MessageClass, Mavlink2Writer, frames_in, padded_payload  # noqa: E402
 from sitl.simulation import GPS_PERIOD_STEPS, Simulation  # noqa: E402
+from sitl.tlog import LINK_HIL, LINK_TRUTH, LINK_VEHICLE, SimulatorLog  # noqa: E402
 
 SITL_COMPONENT_ID = mavlink.MAV_COMP_ID_USER1
 """The simulator's MAVLink component id (25)."""
@@ -154,25 +156,20 @@ def _channel(controls: Sequence[float], index: int, low: float) -> float:
     return low if value <= low else 1.0 if value > 1.0 else value
 
 
-def matching_controls(datagram: bytes, stamp: int) -> tuple[float, ...] | None:
-    """controls of the first intact HIL_ACTUATOR_CONTROLS in datagram with time_usec == stamp, or None."""
-    for _, payload in frames_in(datagram, _ACTUATOR_CONTROLS_CRC_EXTRAS):
+def matching_reply(datagram: bytes, stamp: int) -> tuple[tuple[float, ...], bytes] | None:
+    """(controls, frame) of the first intact HIL_ACTUATOR_CONTROLS in datagram with time_usec == stamp, or None."""
+    for _, payload, frame in frames_in(datagram, _ACTUATOR_CONTROLS_CRC_EXTRAS):
         fields = _ACTUATOR_CONTROLS.unpacker.unpack(padded_payload(_ACTUATOR_CONTROLS, payload))
         if fields[_ACTUATOR_TIME_USEC] == stamp:
-            return fields[_ACTUATOR_CONTROLS_FIELDS]
+            return fields[_ACTUATOR_CONTROLS_FIELDS], frame
     return None
-
-
-def frames_of(writer: Mavlink2Writer, payloads: list[Payload]) -> bytes:
-    """The payloads framed by writer, back to back (one datagram on UDP)."""
-    frame = writer.frame
-    return b"".join([frame(message_class, fields) for message_class, fields in payloads])
 
 
 class HilRunner:
     """Runs a Simulation against a vehicle over MAVLink, in lockstep, paced by speedup.
 
-    system_id is the MAVLink system id the simulator's frames carry (component 25).
+    system_id is the MAVLink system id the simulator's frames carry (component 25); ``log``,
+    when given, records the run (see the module notes).
     """
 
     def __init__(
@@ -185,6 +182,7 @@ class HilRunner:
         clock: Callable[[], float] = time.monotonic,
         sleep: Callable[[float], None] = time.sleep,
         frame_steps: int = DEFAULT_FRAME_STEPS,
+        log: SimulatorLog | None = None,
     ) -> None:
         if frame_steps < 1:
             raise ValueError(f"frame_steps must be >= 1, got {frame_steps}")
@@ -195,6 +193,7 @@ class HilRunner:
         self._truth = truth
         self._truth_writer = Mavlink2Writer(system_id, SITL_COMPONENT_ID)
         self._pending_truth: list[bytes] = []
+        self._log = log
         self._speedup = speedup
         self._clock = clock
         self._sleep = sleep
@@ -204,6 +203,7 @@ class HilRunner:
         """Step until max_steps (None: forever, until StopRequested), frame by frame."""
         sim = self._sim
         frame = self._vehicle_writer.frame
+        log = self._log
         steps = 0
         rudder, throttle = 0.0, 0.0
         while max_steps is None or steps < max_steps:
@@ -212,8 +212,10 @@ class HilRunner:
                 if index:
                     self._step(rudder, throttle)
                     steps += 1
-                for message_class, fields in sensor_payloads(sim):
-                    frames.append(frame(message_class, fields))
+                step_frames = [frame(message_class, fields) for message_class, fields in sensor_payloads(sim)]
+                if log is not None:
+                    log.record(sim.time_s, LINK_HIL, step_frames)
+                frames += step_frames
             datagram = b"".join(frames)
             self._send_truth()
             self._vehicle.send(datagram)
@@ -224,9 +226,16 @@ class HilRunner:
         self._send_truth()
 
     def _step(self, rudder: float, throttle: float) -> None:
-        self._sim.step(rudder, throttle)
-        if self._truth is not None and self._sim.step_index % TRUTH_PERIOD_STEPS == 0:
-            self._pending_truth.append(frames_of(self._truth_writer, truth_payloads(self._sim)))
+        sim = self._sim
+        sim.step(rudder, throttle)
+        if sim.step_index % TRUTH_PERIOD_STEPS or (self._truth is None and self._log is None):
+            return
+        writer = self._truth_writer
+        frames = [writer.frame(message_class, fields) for message_class, fields in truth_payloads(sim)]
+        if self._log is not None:
+            self._log.record(sim.time_s, LINK_TRUTH, frames)
+        if self._truth is not None:
+            self._pending_truth += frames
 
     def _send_truth(self) -> None:
         if self._pending_truth:
@@ -245,8 +254,11 @@ class HilRunner:
                 continue
             vehicle.wait(wait_s)
             while (received := vehicle.receive()) is not None:
-                controls = matching_controls(received, stamp)
-                if controls is not None:
+                reply = matching_reply(received, stamp)
+                if reply is not None:
+                    controls, frame = reply
+                    if self._log is not None:
+                        self._log.record(stamp * 1e-6, LINK_VEHICLE, (frame,))
                     return commands_from_controls(controls)
 
     def _pace(self) -> None:

@@ -74,8 +74,8 @@ class Mavlink2Writer:
         return self._sender + message_class.id.to_bytes(3, "little"), bytes((message_class.crc_extra,))
 
 
-def frames_in(data: bytes, crc_extras: Mapping[int, int]) -> list[tuple[int, bytes]]:
-    """(message id, payload) of each intact frame in data whose id is in crc_extras, in order.
+def frames_in(data: bytes, crc_extras: Mapping[int, int]) -> list[tuple[int, bytes, bytes]]:
+    """(message id, payload, whole frame) of each intact frame in data whose id is in crc_extras, in order.
 
     A frame is intact when it is complete, its MAVLink 2 incompat flags are known (a
     signature is skipped unchecked, as pymavlink does without a key) and its CRC, seeded with
@@ -83,7 +83,7 @@ def frames_in(data: bytes, crc_extras: Mapping[int, int]) -> list[tuple[int, byt
     id, is stepped over one byte at a time. Payloads are as sent: a MAVLink 2 payload may be
     shorter than the message (trailing zeros cut); see padded_payload.
     """
-    frames: list[tuple[int, bytes]] = []
+    frames: list[tuple[int, bytes, bytes]] = []
     size = len(data)
     start = 0
     while start < size:
@@ -111,7 +111,7 @@ def frames_in(data: bytes, crc_extras: Mapping[int, int]) -> list[tuple[int, byt
             and frame_end <= size
             and crc16(data[start + 1 : crc_start] + bytes((crc_extra,))) == _CRC.unpack_from(data, crc_start)[0]
         ):
-            frames.append((message_id, data[payload_start:crc_start]))
+            frames.append((message_id, data[payload_start:crc_start], data[start:frame_end]))
             start = frame_end
         else:
             start += 1

@@ -5,7 +5,7 @@ HIL messages decoded by the vehicle's own backend) for a minute of simulated tim
 on its state as it is at the end:
 1. one state row read off the vehicle (``state_row``);
 2. one row appended to the state log, block writes included (amortised over the rows);
-3. one call of the whole recorder hook (the truth socket drained, empty), row included;
+3. one call of the whole recorder hook, row included;
 4. one message into the tlog (buffer, timestamp, block writes amortised);
 and the size of a row, in bytes and MB per hour at the 50 Hz control rate.
 """
@@ -26,7 +26,6 @@ from mavboat.logs.recorder import RunRecorder
 from mavboat.logs.state_columns import STATE_COLUMNS, state_row
 from mavboat.logs.state_log import row_dtype
 from mavboat.logs.tlog import LINK_SENT
-from mavboat.logs.truth import TruthReceiver
 from mavboat.mavlink import mavlink
 from mavboat.modes import ModeNumber
 from mavboat.vehicle import CONTROL_RATE_HZ, Vehicle, VehicleConfig
@@ -76,23 +75,20 @@ def main(argv: list[str] | None = None) -> int:
         folder = Path(tmp)
         vehicle = _sailing_vehicle(folder / "state", 60.0)
         now = vehicle.clock.now_s()
-        truth = TruthReceiver(None)
-        recorder = RunRecorder(folder, lambda: 1.7e9 + vehicle.clock.now_s(), lambda: truth.latest, {"bench": True})
+        recorder = RunRecorder(folder, lambda: 1.7e9 + vehicle.clock.now_s(), {"bench": True})
         message = mavlink.MAVLink_attitude_message(1234, 0.1, 0.2, 0.3, 0.01, 0.02, 0.03)
         message.pack(mavlink.MAVLink(None, 1, 1))
         figures = (
-            ("state row read off the vehicle", lambda: state_row(vehicle, now, None)),
+            ("state row read off the vehicle", lambda: state_row(vehicle, now)),
             ("row appended to the state log (blocks amortised)",
-             lambda: recorder.state_log.append(state_row(vehicle, now, None))),
+             lambda: recorder.state_log.append(state_row(vehicle, now))),
             ("whole recorder hook (one state row)", lambda: recorder.record(vehicle, now)),
-            ("truth socket drained (once per lockstep frame)", truth.poll),
             ("message into the tlog", lambda: recorder.tlog.record(message, LINK_SENT)),
         )
         print(f"mavboat logs: cost of recording, {args.rows} calls each")
         for label, action in figures:
             print(f"  {label:<52} {_per_call_us(action, args.rows):6.2f} us")
         recorder.close()
-        truth.close()
     row_bytes = row_dtype(STATE_COLUMNS).itemsize + 12 / 50  # a 12-byte block header every 50 rows
     print(f"  state row: {len(STATE_COLUMNS)} columns, {row_bytes:.0f} bytes, "
           f"{row_bytes * CONTROL_RATE_HZ * 3600 / 1e6:.0f} MB per hour at {CONTROL_RATE_HZ:.0f} Hz")

@@ -1,4 +1,4 @@
-"""Everything one run records: the tlog, the state log at the control rate, and SITL truth.
+"""Everything the vehicle records of a run: the tlog and the state log at the control rate.
 
 ``RunRecorder.attach`` hooks a vehicle (again after a reboot: the vehicle is rebuilt, the
 recording goes on). The recorder is called after every control step; it must cost little
@@ -17,7 +17,6 @@ from mavboat.logs.segments import SegmentedFile
 from mavboat.logs.state_columns import STATE_COLUMNS, state_row
 from mavboat.logs.state_log import StateLogWriter
 from mavboat.logs.tlog import TLOG_STEM, TLOG_SUFFIX, TlogWriter
-from mavboat.logs.truth import TruthSample
 
 if TYPE_CHECKING:
     from mavboat.vehicle import Vehicle
@@ -46,21 +45,18 @@ class RunRecorder:
         The run folder (``mavboat.logs.run_folder.create_run_folder``).
     unix_time_s : callable
         Time stamp of the tlog: anchor + vehicle time, seconds since the UNIX epoch.
-    truth : callable or None
-        Returns the newest ground truth (or None) when asked, once per row.
     meta : dict
         Written into the state log's schema (what was run, with which options).
     """
 
-    def __init__(self, folder: Path, unix_time_s: Callable[[], float], truth: Callable[[], TruthSample | None] | None,
-                 meta: dict[str, Any], limits: LogLimits = LogLimits(), sysid: int = 1) -> None:
+    def __init__(self, folder: Path, unix_time_s: Callable[[], float], meta: dict[str, Any],
+                 limits: LogLimits = LogLimits(), sysid: int = 1) -> None:
         self.folder = folder
         tlog_files = SegmentedFile(folder, TLOG_STEM, TLOG_SUFFIX, b"",
                                    limits.tlog_segment_bytes, limits.tlog_total_bytes)
         self.tlog = TlogWriter(tlog_files, unix_time_s, sysid=sysid)
         self.state_log = StateLogWriter(folder, STATE_COLUMNS, meta, max_segment_bytes=limits.state_segment_bytes,
                                         max_total_bytes=limits.state_total_bytes)
-        self._truth = truth
         self._failed = False
 
     def attach_router(self, router: Router) -> None:
@@ -75,12 +71,11 @@ class RunRecorder:
             vehicle.recorders.append(self.record)
 
     def record(self, vehicle: "Vehicle", now_s: float) -> None:
-        """``Vehicle.recorders`` hook: one state row, with the newest truth."""
+        """``Vehicle.recorders`` hook: one state row."""
         if self._failed:
             return
         try:
-            truth = self._truth() if self._truth is not None else None
-            self.state_log.append(state_row(vehicle, now_s, truth))
+            self.state_log.append(state_row(vehicle, now_s))
         except Exception:
             self._failed = True
             logger.exception("state log: recording failed; it stops here (the boat goes on)")

@@ -2,7 +2,9 @@
 
 Built from a state log (everything, at the control rate) or from a ``.tlog`` alone (what
 its messages carry: a real boat's, another autopilot's, or a SITL run's with the truth
-stream). Times are seconds from the first record; angles rad, speeds m/s, positions deg.
+stream). A mavboat SITL run's truth comes from the simulator's log in its folder, put
+beside either on the simulation clock that both share. Times are seconds from the first
+record; angles rad, speeds m/s, positions deg.
 A series that the log cannot give is None; a value missing at one instant is NaN.
 
 From a tlog: the vehicle is the first system whose HEARTBEAT is not a ground station's;
@@ -28,7 +30,7 @@ import numpy as np
 from mission.geodesy import GeoPoint
 from mavboat.logs.run_folder import RunFiles, find_run_files
 from mavboat.logs.state_log import StateLog, read_state_log
-from mavboat.logs.tlog_reader import ProgressCallback, iter_tlog
+from mavboat.logs.tlog_reader import ProgressCallback, iter_tlogs
 from mavboat.logs.truth import TRUTH_MESSAGE_TYPES, euler_from_quaternion
 from mavboat.mavlink import mavlink
 from mavboat.modes.base import ModeNumber
@@ -153,8 +155,8 @@ def load_run(path: Path, progress: ProgressCallback | None = None) -> RunData:
 def load_run_files(files: RunFiles, progress: ProgressCallback | None = None) -> RunData:
     """The run in ``files``: from its state log when it has one, else from its tlog."""
     if files.state_logs:
-        return run_from_state_log(read_state_log(files.state_logs), files.name)
-    return run_from_tlog(files.tlogs, files.name, progress)
+        return run_from_state_log(read_state_log(files.state_logs), files.name, files.simulator_logs)
+    return run_from_tlog(files.tlogs + files.simulator_logs, files.name, progress)
 
 
 # --------------------------------------------------------------------------------------------- state log
@@ -199,8 +201,13 @@ def _waypoints_from_legs(legs: Sequence[LegSpan]) -> tuple[Waypoint, ...]:
     return tuple(sorted(seen.values(), key=lambda w: w.seq))
 
 
-def run_from_state_log(log: StateLog, name: str) -> RunData:
-    """A RunData from a state log read back (``read_state_log``); columns it lacks give None."""
+def run_from_state_log(log: StateLog, name: str, simulator_logs: Sequence[Path] = ()) -> RunData:
+    """A RunData from a state log read back (``read_state_log``); columns it lacks give None.
+
+    The truth comes from the log's own ``truth_*`` columns when it has them (a replay's
+    output), else from ``simulator_logs`` (the simulator's HIL_STATE_QUATERNION, whose
+    time_usec is on the clock of the state log's time_s).
+    """
     if len(log.rows) == 0:
         return RunData(name=name, source="state log", duration_s=0.0, problems=log.problems)
     t0 = float(log.rows["time_s"][0])
@@ -233,23 +240,8 @@ def run_from_state_log(log: StateLog, name: str) -> RunData:
             fixed &= log.rows["est_position_ok"].astype(bool)
         track_estimated = Track(t[fixed], est_lat[fixed], est_lon[fixed])
 
-    truth = {}
-    truth_time = column("truth_time_s")
-    if truth_time is not None and np.any(np.isfinite(truth_time)):
-        finite = np.flatnonzero(np.isfinite(truth_time))
-        _, first = np.unique(truth_time[finite], return_index=True)
-        rows = finite[np.sort(first)]
-        truth_t = truth_time[rows] - t0
-
-        def truth_series(values: np.ndarray | None) -> Series | None:
-            return None if values is None else Series(truth_t, values[rows])
-
-        truth = dict(
-            heading_true=truth_series(column("truth_yaw_rad")), roll_true=truth_series(column("truth_roll_rad")),
-            pitch_true=truth_series(column("truth_pitch_rad")),
-            speed_true=truth_series(speed(column("truth_vel_north_m_s"), column("truth_vel_east_m_s"))),
-            track_true=Track(truth_t, log.column("truth_lat_deg")[rows], log.column("truth_lon_deg")[rows]),
-        )
+    problems = list(log.problems)
+    truth = _truth_from_columns(log, t0) or _truth_from_simulator_logs(simulator_logs, t0, problems)
 
     def terms(prefix: str) -> dict[str, Series] | None:
         found = {term: series(column(f"{prefix}_{term}")) for term in ("p", "i", "d", "ff", "output")}
@@ -267,8 +259,48 @@ def run_from_state_log(log: StateLog, name: str) -> RunData:
         steering_terms=terms("steer_pid"), speed_terms=terms("speed_pid"),
         voltage=series(column("batt_voltage_v")), current=series(column("batt_current_a")),
         tracking=tracking, legs=legs, waypoints=_waypoints_from_legs(legs), home=home,
-        problems=log.problems, **truth,
+        problems=tuple(problems), **truth,
     )
+
+
+def _truth_from_columns(log: StateLog, t0: float) -> dict:
+    """heading, roll, pitch, speed and track truth from ``truth_*`` columns, each sample once."""
+    if not log.has("truth_time_s"):
+        return {}
+    truth_time = log.column("truth_time_s")
+    finite = np.flatnonzero(np.isfinite(truth_time))
+    if not len(finite):
+        return {}
+    _, first = np.unique(truth_time[finite], return_index=True)
+    rows = finite[np.sort(first)]
+    t = truth_time[rows] - t0
+
+    def values(name: str) -> np.ndarray:
+        return log.column(name)[rows]
+
+    return dict(heading_true=Series(t, values("truth_yaw_rad")), roll_true=Series(t, values("truth_roll_rad")),
+                pitch_true=Series(t, values("truth_pitch_rad")),
+                speed_true=Series(t, np.hypot(values("truth_vel_north_m_s"), values("truth_vel_east_m_s"))),
+                track_true=Track(t, values("truth_lat_deg"), values("truth_lon_deg")))
+
+
+def _truth_from_simulator_logs(paths: Sequence[Path], t0: float, problems: list[str]) -> dict:
+    """heading, roll, pitch, speed and track truth from mavboat simulator logs, on the state log's times."""
+    rows = []
+    last_usec = -1
+    for record in iter_tlogs(paths, ("HIL_STATE_QUATERNION",), problems):
+        msg = record.msg
+        if msg.time_usec <= last_usec:
+            continue
+        last_usec = msg.time_usec
+        roll, pitch, yaw = euler_from_quaternion(*msg.attitude_quaternion)
+        rows.append((msg.time_usec * 1e-6 - t0, msg.lat / 1e7, msg.lon / 1e7, roll, pitch, yaw,
+                     msg.vx * 0.01, msg.vy * 0.01))
+    if not rows:
+        return {}
+    t, lat, lon, roll, pitch, yaw, vn, ve = _columns(rows, 7)
+    return dict(heading_true=Series(t, yaw), roll_true=Series(t, roll), pitch_true=Series(t, pitch),
+                speed_true=Series(t, np.hypot(vn, ve)), track_true=Track(t, lat, lon))
 
 
 # --------------------------------------------------------------------------------------------- tlog
@@ -344,7 +376,7 @@ def _step_value(times: np.ndarray, values: np.ndarray, at_s: float) -> float:
 
 
 def run_from_tlog(paths: Sequence[Path], name: str, progress: ProgressCallback | None = None) -> RunData:
-    """A RunData from a tlog alone (its segments in order)."""
+    """A RunData from tlogs alone: a run's segments, and the simulator's log beside them (merged in time)."""
     problems: list[str] = []
     by_source: dict[tuple[str, tuple[int, int]], list] = defaultdict(list)
     truth_rows: dict[str, list] = defaultdict(list)
@@ -352,25 +384,24 @@ def run_from_tlog(paths: Sequence[Path], name: str, progress: ProgressCallback |
     wp_radius = DEFAULT_WP_RADIUS_M
     t0: float | None = None
     last_s = 0.0
-    for path in paths:
-        for record in iter_tlog(path, _TLOG_TYPES, problems, progress):
-            msg = record.msg
-            values = _extract(msg)
-            if t0 is None:
-                t0 = record.unix_time_s
-            t = record.unix_time_s - t0
-            last_s = max(last_s, t)
-            if values is None:
-                continue
-            kind = msg.get_type()
-            if kind in TRUTH_MESSAGE_TYPES:
-                truth_rows[kind].append((t, *values))
-            elif kind in ("MISSION_ITEM_INT", "MISSION_ITEM"):
-                mission[int(values[0])] = values
-            elif kind == "PARAM_VALUE":
-                wp_radius = float(values[0])
-            else:
-                by_source[(kind, (msg.get_srcSystem(), msg.get_srcComponent()))].append((t, *values))
+    for record in iter_tlogs(paths, _TLOG_TYPES, problems, progress):
+        msg = record.msg
+        values = _extract(msg)
+        if t0 is None:
+            t0 = record.unix_time_s
+        t = record.unix_time_s - t0
+        last_s = max(last_s, t)
+        if values is None:
+            continue
+        kind = msg.get_type()
+        if kind in TRUTH_MESSAGE_TYPES:
+            truth_rows[kind].append((t, *values))
+        elif kind in ("MISSION_ITEM_INT", "MISSION_ITEM"):
+            mission[int(values[0])] = values
+        elif kind == "PARAM_VALUE":
+            wp_radius = float(values[0])
+        else:
+            by_source[(kind, (msg.get_srcSystem(), msg.get_srcComponent()))].append((t, *values))
     heartbeats = {source: rows for (kind, source), rows in by_source.items() if kind == "HEARTBEAT"}
     vehicle = _vehicle_source(heartbeats)
     if vehicle is None:

@@ -1,8 +1,9 @@
 """Run folders: one per run, named by its UTC start time, so the newest sorts last.
 
 ``<root>/2025-06-01_14-03-22Z/`` holds ``telemetry-001.tlog``, ``state-001.statelog`` (and
-further segments if a log rotated) and ``run.json`` (what was run, when, with which
-options). The root is ``--log-dir``, or ``<state-dir>/logs`` by default. Two runs started
+further segments if a log rotated), ``run.json`` (what was run, when, with which
+options) and, for a SITL run, ``simulator.tlog``: the simulator's HIL traffic and ground
+truth (``sitl.tlog``). The root is ``--log-dir``, or ``<state-dir>/logs`` by default. Two runs started
 in the same second get ``..._2``, ``..._3`` suffixes.
 """
 
@@ -21,6 +22,8 @@ from mavboat.logs.state_log import MAGIC, STATE_LOG_STEM, STATE_LOG_SUFFIX
 from mavboat.logs.tlog import TLOG_STEM, TLOG_SUFFIX
 
 RUN_META_NAME = "run.json"
+SIMULATOR_LOG_NAME = "simulator.tlog"
+"""The simulator's own log in a SITL run's folder."""
 _STAMP_FORMAT = "%Y-%m-%d_%H-%M-%SZ"
 _RUN_NAME = re.compile(r"^(\d{4}-\d{2}-\d{2}_\d{2}-\d{2}-\d{2}Z)(?:_(\d+))?$")
 
@@ -77,6 +80,8 @@ class RunFiles:
     folder: Path
     tlogs: tuple[Path, ...]
     state_logs: tuple[Path, ...]
+    simulator_logs: tuple[Path, ...] = ()
+    """The simulator's log (HIL traffic and truth) when the run was in SITL."""
 
     @property
     def name(self) -> str:
@@ -94,19 +99,28 @@ def find_run_files(path: Path) -> RunFiles:
         When there is nothing readable there.
     """
     if path.is_file():
+        if path.name == SIMULATOR_LOG_NAME:
+            return find_run_files(path.parent)
+        simulator = _simulator_logs(path.parent)
         if path.suffix == STATE_LOG_SUFFIX or _starts_with(path, MAGIC):
-            return RunFiles(path.parent, (), (path,))
-        return RunFiles(path.parent, (path,), ())
+            return RunFiles(path.parent, (), (path,), simulator)
+        return RunFiles(path.parent, (path,), (), simulator)
     if not path.is_dir():
         raise LogNotFoundError(f"{path}: no such file or folder")
     for folder in (path, latest_run_folder(path), latest_run_folder(path / "logs")):
         if folder is None:
             continue
-        tlogs = tuple(segment_paths(folder, TLOG_STEM, TLOG_SUFFIX)) or tuple(sorted(folder.glob("*.tlog")))
+        tlogs = tuple(segment_paths(folder, TLOG_STEM, TLOG_SUFFIX)) or tuple(
+            p for p in sorted(folder.glob("*.tlog")) if p.name != SIMULATOR_LOG_NAME)
         states = tuple(segment_paths(folder, STATE_LOG_STEM, STATE_LOG_SUFFIX))
         if tlogs or states:
-            return RunFiles(folder, tlogs, states)
+            return RunFiles(folder, tlogs, states, _simulator_logs(folder))
     raise LogNotFoundError(f"{path}: no .tlog or .statelog here, nor a run folder with one")
+
+
+def _simulator_logs(folder: Path) -> tuple[Path, ...]:
+    path = folder / SIMULATOR_LOG_NAME
+    return (path,) if path.is_file() else ()
 
 
 def _starts_with(path: Path, magic: bytes) -> bool:

@@ -1,10 +1,14 @@
-"""The recording of one ``mavboat sitl`` run: its folder, the simulator's truth, the taps.
+"""The recording of one ``mavboat sitl`` run: its folder, the vehicle's logs, the simulator's log.
 
-The launcher asks for it before starting the simulator (which must be told where to send
-the truth), wraps the HIL link with it, and attaches every vehicle it builds (one per
-reboot) to it; the run folder and both logs last for the whole run. A launch that fails
-before the vehicle starts (a bad scenario, a simulator that does not answer) leaves no run
-folder behind, so the newest folder is always a run.
+The launcher asks for it before starting the simulator (which must be told where to write
+its own log and from which instant to stamp it), and attaches every vehicle it builds (one
+per reboot) to it; the run folder and the logs last for the whole run. The vehicle records
+what a boat on the water records: its ground-station tlog and its state log. The simulator
+records the world: every HIL frame and the ground truth, in ``simulator.tlog`` beside them
+(``sitl.tlog``), stamped from the same instant, so readers put the two side by side and the
+vehicle's loop never handles truth. A launch that fails before the vehicle starts (a bad
+scenario, a simulator that does not answer) leaves no run folder behind, so the newest
+folder is always a run.
 """
 
 from __future__ import annotations
@@ -20,9 +24,7 @@ from mavboat import __version__
 from mavboat.clock import Clock
 from mavboat.link.router import Router
 from mavboat.logs.recorder import LogLimits, RunRecorder
-from mavboat.logs.run_folder import create_run_folder
-from mavboat.logs.tlog import LINK_SIMULATOR, TappedLink
-from mavboat.logs.truth import TruthReceiver
+from mavboat.logs.run_folder import SIMULATOR_LOG_NAME, create_run_folder
 
 if TYPE_CHECKING:
     from mavboat.vehicle import Vehicle
@@ -36,7 +38,7 @@ def default_log_root(state_dir: Path) -> Path:
 
 
 class SitlRecording:
-    """Run folder, tlog, state log and truth receiver of one SITL run.
+    """Run folder, tlog and state log of one SITL run, and where the simulator's log goes.
 
     Parameters
     ----------
@@ -46,8 +48,6 @@ class SitlRecording:
         The vehicle clock (simulated time); tlog stamps are the start instant plus its time.
     sysid : int
         The vehicle's system id.
-    truth_url : str or None
-        The user's ``--truth``: the truth stream is relayed there.
     options : dict
         What was asked of ``mavboat sitl``, kept in ``run.json`` and the state log.
 
@@ -55,39 +55,22 @@ class SitlRecording:
     ------
     OSError
         When the run folder or a log cannot be created.
-    LinkError
-        When the user's truth URL cannot be opened.
     """
 
-    def __init__(self, log_root: Path, clock: Clock, sysid: int, truth_url: str | None, options: dict[str, Any],
+    def __init__(self, log_root: Path, clock: Clock, sysid: int, options: dict[str, Any],
                  limits: LogLimits = LogLimits()) -> None:
         started = datetime.now(timezone.utc)
-        anchor_unix_s = time.time() - clock.now_s()
+        self.anchor_unix_s = time.time() - clock.now_s()
+        """UNIX time of vehicle (and simulation) time 0: the stamp origin of both tlogs."""
+        anchor_unix_s = self.anchor_unix_s
         meta = {"program": "mavboat sitl", "version": __version__, "started_utc": started.isoformat(),
                 "tlog_anchor_unix_s": anchor_unix_s, "options": options}
-        # first: a bad --truth leaves no run folder behind
-        self.truth = TruthReceiver(None, truth_url, sysid, clock.now_s)
-        try:
-            self.folder = create_run_folder(log_root, started, meta)
-            self.recorder = RunRecorder(self.folder, lambda: anchor_unix_s + clock.now_s(), self._latest_truth, meta,
-                                        limits, sysid)
-        except Exception:
-            self.truth.close()
-            raise
-        self.truth.attach_tlog(self.recorder.tlog)
+        self.folder = create_run_folder(log_root, started, meta)
+        self.recorder = RunRecorder(self.folder, lambda: anchor_unix_s + clock.now_s(), meta, limits, sysid)
+        self.simulator_log_path = self.folder / SIMULATOR_LOG_NAME
+        """Where the simulator writes its log (``python -m sitl --log``)."""
+        self.simulator_log_max_bytes = limits.tlog_total_bytes
         self._vehicles = 0
-
-    @property
-    def simulator_truth_url(self) -> str:
-        """The ``--truth`` argument for the simulator: this recording's loopback socket."""
-        return self.truth.url
-
-    def tap(self, hil_link) -> TappedLink:
-        """The HIL link, with every packet in and out logged and the truth drained at each frame."""
-        return TappedLink(hil_link, self.recorder.tlog, LINK_SIMULATOR, on_frames=self.truth.poll)
-
-    def _latest_truth(self):
-        return self.truth.latest
 
     def attach_router(self, router: Router) -> None:
         """Log the ground-station traffic of ``router`` (before the vehicle is built on it)."""
@@ -99,8 +82,7 @@ class SitlRecording:
         self._vehicles += 1
 
     def close(self) -> None:
-        """Close the logs and the truth socket; a launch that never got a vehicle leaves no folder."""
+        """Close the logs; a launch that never got a vehicle leaves no folder."""
         self.recorder.close()
-        self.truth.close()
         if not self._vehicles:
             shutil.rmtree(self.folder, ignore_errors=True)

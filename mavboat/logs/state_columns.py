@@ -1,8 +1,8 @@
 """What the state log holds: its columns, and one row read off the vehicle after a control step.
 
 Every group of columns sits beside the function that reads its values, in the same order.
-A value that does not exist at that step (no guidance while holding, no truth on a real
-boat) is NaN; integer columns use -1 or 0 instead. Angles in rad (heading 0 = north,
+A value that does not exist at that step (no guidance while holding, no battery monitor)
+is NaN; integer columns use -1 or 0 instead. Angles in rad (heading 0 = north,
 clockwise positive), positions in degrees, speeds in m/s, as everywhere in mavboat.
 """
 
@@ -12,7 +12,6 @@ import math
 from typing import TYPE_CHECKING
 
 from mavboat.logs.state_log import ColumnSpec
-from mavboat.logs.truth import TruthSample
 from mavboat.modes.base import ModeNumber
 
 if TYPE_CHECKING:
@@ -122,23 +121,9 @@ BATTERY_COLUMNS = (
 )
 _NO_BATTERY = (_NAN,) * 4
 
-TRUTH_COLUMNS = (
-    _c("truth_time_s", F8, "s", "time of the newest truth sample (SITL only; NaN on a boat)"),
-    _c("truth_lat_deg", F8, "deg", "true latitude"),
-    _c("truth_lon_deg", F8, "deg", "true longitude"),
-    _c("truth_roll_rad", F4, "rad", "true roll"),
-    _c("truth_pitch_rad", F4, "rad", "true pitch"),
-    _c("truth_yaw_rad", F4, "rad", "true heading"),
-    _c("truth_vel_north_m_s", F4, "m/s", "true velocity over ground, north"),
-    _c("truth_vel_east_m_s", F4, "m/s", "true velocity over ground, east"),
-    _c("truth_yaw_rate_rad_s", F4, "rad/s", "true body z rate"),
-    _c("truth_water_speed_m_s", F4, "m/s", "true speed through the water"),
-)
-_NO_TRUTH = (_NAN,) * 10
-
 STATE_COLUMNS: tuple[ColumnSpec, ...] = (
     TIME_COLUMNS + NAV_COLUMNS + ATTITUDE_COLUMNS + GPS_COLUMNS + LEG_COLUMNS + GUIDANCE_COLUMNS
-    + SETPOINT_COLUMNS + STEERING_COLUMNS + SPEED_COLUMNS + ACTUATOR_COLUMNS + BATTERY_COLUMNS + TRUTH_COLUMNS
+    + SETPOINT_COLUMNS + STEERING_COLUMNS + SPEED_COLUMNS + ACTUATOR_COLUMNS + BATTERY_COLUMNS
 )
 """Every column of the vehicle's state log, in row order."""
 
@@ -147,7 +132,7 @@ def _none_nan(value: float | None) -> float:
     return _NAN if value is None else value
 
 
-def state_row(vehicle: "Vehicle", now_s: float, truth: TruthSample | None) -> list[float]:
+def state_row(vehicle: "Vehicle", now_s: float) -> list[float]:
     """One row of ``STATE_COLUMNS`` from the vehicle just after its control step at ``now_s``.
 
     A list extended group by group (extending a tuple would copy the row at every group).
@@ -200,10 +185,6 @@ def state_row(vehicle: "Vehicle", now_s: float, truth: TruthSample | None) -> li
     battery = vehicle.battery
     row += _NO_BATTERY if battery is None else (
         battery.voltage_v, battery.current_a, battery.consumed_mah, _none_nan(battery.remaining))
-
-    row += _NO_TRUTH if truth is None else (
-        truth.time_s, truth.lat_deg, truth.lon_deg, truth.roll_rad, truth.pitch_rad, truth.yaw_rad,
-        truth.vel_north_m_s, truth.vel_east_m_s, truth.yaw_rate_rad_s, truth.water_speed_m_s)
     return row
 
 

@@ -7,8 +7,10 @@ followed by the packet exactly as it went over the wire (pymavlink's ``mavlogfil
 than real time still has coherent intervals, dated from the moment the run started.
 
 As MAVProxy does, the two low bits of the timestamp say where a packet went (its
-``_link`` on reading): 0 received from a ground-station link, 1 received from the
-simulator's HIL link, 2 the simulator's truth stream, 3 sent by the vehicle.
+``_link`` on reading): 0 received from a ground-station link, 3 sent by the vehicle. The
+simulator's own log of a SITL run (``sitl.tlog``, stamped on the same clock) uses 1 for the
+HIL frames it sent the vehicle, 2 for its truth and 3 for the vehicle's answers, so the two
+files read together give every packet of the run.
 
 A SETUP_SIGNING message is logged with its secret key blanked to 0xFF bytes (MAVLink
 signing guide: the key never goes into a log).
@@ -31,9 +33,9 @@ logger = logging.getLogger(__name__)
 LINK_GROUND_STATION = 0
 """Low timestamp bits of a packet received from a ground-station link."""
 LINK_SIMULATOR = 1
-"""Low timestamp bits of a packet received from the simulator's HIL link."""
+"""Low timestamp bits of a HIL frame from the simulator (in the simulator's log)."""
 LINK_TRUTH = 2
-"""Low timestamp bits of a packet from the simulator's ground-truth stream."""
+"""Low timestamp bits of a ground-truth frame (in the simulator's log)."""
 LINK_SENT = 3
 """Low timestamp bits of a packet the vehicle sent (on any link)."""
 
@@ -135,51 +137,3 @@ class TlogWriter:
         if not buffer:  # never packed: it went out on no link
             buffer = msg.pack(self._packer)
         return bytes(buffer)
-
-
-class TappedLink:
-    """A link (the HIL link) whose every packet in and out is also logged.
-
-    ``on_frames`` is called after each receive that brought frames: the recording drains
-    the simulator's truth stream then, once per lockstep frame (the simulator sends a
-    step's truth before the frame that follows it).
-
-    Offers what ``HilBackend`` uses of a link: ``fd``, ``url``, ``encoder``, ``receive``, ``send``, ``close``.
-    """
-
-    def __init__(self, link, tlog: TlogWriter, link_in: int = LINK_SIMULATOR,
-                 on_frames: Callable[[], object] | None = None) -> None:
-        self._link = link
-        self._tlog = tlog
-        self._link_in = link_in
-        self._on_frames = on_frames
-
-    @property
-    def fd(self) -> int | None:
-        return self._link.fd
-
-    @property
-    def url(self) -> str:
-        return self._link.url
-
-    def receive(self) -> list[tuple[int, bytes, bytes]]:
-        """The wrapped link's frames ``(msgid, frame, payload)``, each logged as received."""
-        frames = self._link.receive()
-        if frames:
-            self._tlog.record_frames([frame for _, frame, _ in frames], self._link_in)
-            if self._on_frames is not None:
-                self._on_frames()
-        return frames
-
-    @property
-    def encoder(self):
-        """The wrapped link's frame encoder."""
-        return self._link.encoder
-
-    def send(self, packet: bytes) -> None:
-        """Log a frame as sent, then send it on the wrapped link (last: the simulator goes on at once)."""
-        self._tlog.record_frames((packet,), LINK_SENT)
-        self._link.send(packet)
-
-    def close(self) -> None:
-        self._link.close()

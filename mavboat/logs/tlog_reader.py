@@ -10,11 +10,12 @@ skipped up to the next record that decodes, with a warning saying how many.
 
 from __future__ import annotations
 
+import heapq
 import logging
 import mmap
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Callable, Iterable, Iterator
+from typing import Callable, Iterable, Iterator, Sequence
 
 from mavboat.mavlink import mavlink
 
@@ -82,6 +83,34 @@ def iter_tlog(path: Path, types: Iterable[str] | None = None, problems: list[str
             yield from _walk(path, data, size, wanted, parser, problems, progress)
         finally:
             data.close()
+
+
+def iter_tlogs(paths: Sequence[Path], types: Iterable[str] | None = None, problems: list[str] | None = None,
+               progress: ProgressCallback | None = None) -> Iterator[TlogRecord]:
+    """The records of several tlogs stamped on one clock, merged in time order (see ``iter_tlog``).
+
+    A run's tlog segments and the simulator's log (``mavboat.logs.run_folder``) read as one.
+    Progress counts the bytes read over all of them.
+    """
+    wanted = tuple(types) if types is not None else None
+    if len(paths) == 1:
+        yield from iter_tlog(paths[0], wanted, problems, progress)
+        return
+    sizes = [path.stat().st_size for path in paths]
+    done = [0] * len(paths)
+
+    def file_progress(index: int) -> ProgressCallback | None:
+        if progress is None:
+            return None
+
+        def report(read: int, _size: int) -> None:
+            done[index] = read
+            progress(sum(done), sum(sizes))
+
+        return report
+
+    streams = [iter_tlog(path, wanted, problems, file_progress(i)) for i, path in enumerate(paths)]
+    yield from heapq.merge(*streams, key=lambda record: record.unix_time_s)
 
 
 def _walk(path: Path, data, size: int, wanted: set[int] | None, parser, problems: list[str] | None,

@@ -140,6 +140,13 @@ def test_bad_option_is_one_line_and_status_2(tmp_path: Path, option: str, value:
     assert named in line
 
 
+def test_a_bad_truth_url_is_one_line_and_leaves_no_run_folder(tmp_path: Path) -> None:
+    line = one_error_line(run_mavboat(sitl_args(tmp_path, "--truth", "udpout:127.0.0.1:notaport"), cwd=tmp_path))
+    assert "--truth udpout:127.0.0.1:notaport" in line
+    logs = tmp_path / "state" / "logs"
+    assert not logs.exists() or not any(logs.iterdir())
+
+
 def test_scenario_with_unknown_key_names_file_and_key(tmp_path: Path) -> None:
     scenario = tmp_path / "typo.toml"
     scenario.write_text("[current]\nspeed_m_s = 0.2\nsped_m_s = 0.3\n")

@@ -1,6 +1,7 @@
-"""A closed-loop mission recorded as ``mavboat sitl`` records one: router traffic, HIL traffic and
-the truth stream in the tlog, a state row after every control step; plus what the test keeps
-itself, independently of the logs (truth at every physics step, the sim battery's energy)."""
+"""A closed-loop mission recorded as ``mavboat sitl`` records one: router traffic in the tlog, a
+state row after every control step, HIL traffic and truth in the simulator's log beside them;
+plus what the test keeps itself, independently of the logs (truth at every physics step, the
+sim battery's energy)."""
 
 from __future__ import annotations
 
@@ -14,22 +15,15 @@ from mission.geodesy import GeoPoint
 from mission.items import Mission
 from mission.legs import Leg
 from mavboat.logs.recorder import RunRecorder
-from mavboat.logs.tlog import LINK_SENT, LINK_SIMULATOR, LINK_TRUTH
-from mavboat.logs.truth import TruthSample
+from mavboat.logs.run_folder import SIMULATOR_LOG_NAME
 from mavboat.mavlink import mavlink
 from mavboat.modes import ModeNumber
-from sitl.hil import TRUTH_PERIOD_STEPS, truth_messages
+from sitl.hil import SITL_COMPONENT_ID, TRUTH_PERIOD_STEPS, truth_messages
+from sitl.tlog import LINK_HIL, LINK_TRUTH, LINK_VEHICLE, SimulatorLog
 from tests.closed_loop import ClosedLoop
 
 GCS_HEARTBEAT_STEPS = 100
 """A ground-station HEARTBEAT every second of simulated time, as a ground station sends them."""
-
-
-def truth_sample(loop: ClosedLoop) -> TruthSample:
-    """The simulator's truth now, as the recorder takes it."""
-    t = loop.sim.truth()
-    return TruthSample(t.time_s, t.lat_deg, t.lon_deg, t.roll_rad, t.pitch_rad, t.yaw_rad, t.vel_ned_m_s[0],
-                       t.vel_ned_m_s[1], t.body_rates_rad_s[2], t.speed_through_water_m_s)
 
 
 @dataclass
@@ -81,13 +75,19 @@ def sail_recorded(tmp_path: Path, cycles: int = 1, limit_s: float = 400.0) -> Re
     vehicle = loop.vehicle
     # The anchor is now, as in ``mavboat sitl``: the vehicle's magnetic model takes today's date too.
     anchor_unix_s = time.time()
-    recorder = RunRecorder(folder, lambda: anchor_unix_s + vehicle.clock.now_s(), lambda: truth_sample(loop),
-                           {"test": "recorded_run"})
+    recorder = RunRecorder(folder, lambda: anchor_unix_s + vehicle.clock.now_s(), {"test": "recorded_run"})
     recorder.attach(vehicle)
+    simulator_log = SimulatorLog(folder / SIMULATOR_LOG_NAME, anchor_unix_s, 1 << 30)
+    simulator = mavlink.MAVLink(None, srcSystem=1, srcComponent=SITL_COMPONENT_ID)
     observed = Observed()
 
+    true_states = {0: loop.sim.truth()}  # by time_usec: a frame's steps all reach the vehicle after the last
+
+    def keep_truth(l: ClosedLoop) -> None:
+        true_states[round(l.sim.time_s * 1e6)] = l.sim.truth()
+
     def observe(v, now_s: float) -> None:
-        truth = loop.sim.truth()
+        truth = true_states[round(now_s * 1e6)]
         observed.time_s.append(now_s)
         observed.position.append(GeoPoint(truth.lat_deg, truth.lon_deg))
         observed.yaw_rad.append(truth.yaw_rad)
@@ -104,7 +104,7 @@ def sail_recorded(tmp_path: Path, cycles: int = 1, limit_s: float = 400.0) -> Re
     convert = loop.backend.convert
 
     def convert_and_log(msgid, msg):
-        recorder.tlog.record(msg, LINK_SIMULATOR)
+        simulator_log.record(loop.sim.time_s, LINK_HIL, (bytes(msg.pack(simulator)),))
         return convert(msgid, msg)
 
     loop.backend.convert = convert_and_log
@@ -112,19 +112,19 @@ def sail_recorded(tmp_path: Path, cycles: int = 1, limit_s: float = 400.0) -> Re
 
     def send_and_log(packet):
         send(packet)
-        recorder.tlog.record_frames((packet,), LINK_SENT)
+        simulator_log.record(vehicle.clock.now_s(), LINK_VEHICLE, (packet,))
 
     loop.wire.send = send_and_log
 
     def publish_truth(l: ClosedLoop) -> None:
         if l.sim.step_index % TRUTH_PERIOD_STEPS == 0:
-            for msg in truth_messages(l.sim):
-                recorder.tlog.record(msg, LINK_TRUTH)
+            simulator_log.record(l.sim.time_s, LINK_TRUTH, [bytes(m.pack(simulator)) for m in truth_messages(l.sim)])
 
     def ground_station(l: ClosedLoop) -> None:
         if l.sim.step_index % GCS_HEARTBEAT_STEPS == 0:
             l.gcs_heartbeat()
 
+    loop.observers.append(keep_truth)
     loop.observers.append(publish_truth)
     loop.observers.append(ground_station)
     try:
@@ -139,5 +139,6 @@ def sail_recorded(tmp_path: Path, cycles: int = 1, limit_s: float = 400.0) -> Re
         loop.run(3.0)
     finally:
         recorder.close()
+        simulator_log.close()
         loop.close()
     return RecordedRun(folder, observed)

@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 from estimators.declination import decimal_year, declination_rad
-from mission.geodesy import bearing_rad, distance_m
+from mission.geodesy import GeoPoint, bearing_rad, distance_m
 from mavboat.cli import main
 from mavboat.logs.recorder import RunRecorder
 from mavboat.logs.run_data import load_run, run_from_tlog
@@ -20,6 +20,8 @@ from mavboat.mavlink import DIALECT, mavutil
 from mavboat.metrics import compute_metrics
 from mavboat.plot import plot_log, plot_run
 from mavboat.replay import replay_log
+from sitl.hil import TRUTH_PERIOD_STEPS
+from sitl.simulation import DT_S as PHYSICS_STEP_S
 from tests.logs.recorded_run import sail_recorded
 
 
@@ -35,9 +37,14 @@ def metrics(recorded):
 
 
 def independent_cross_track(observed) -> np.ndarray:
-    """Cross-track from the truth by geodesics: distance from the origin times the sine of the bearing difference."""
+    """Cross-track from the truth by geodesics: distance from the origin times the sine of the bearing difference.
+
+    At the instants the simulator logs its truth (after every TRUTH_PERIOD_STEPS physics steps), as the metrics see it.
+    """
     values = []
-    for position, leg, following in zip(observed.position, observed.leg, observed.following):
+    for time_s, position, leg, following in zip(observed.time_s, observed.position, observed.leg, observed.following):
+        if time_s <= 0.0 or round(time_s / PHYSICS_STEP_S) % TRUTH_PERIOD_STEPS:
+            continue
         if following and leg is not None:
             track = bearing_rad(leg.origin, leg.target)
             values.append(distance_m(leg.origin, position) * math.sin(bearing_rad(leg.origin, position) - track))
@@ -60,10 +67,11 @@ def independent_visits(observed) -> list[tuple[int, float]]:
 
 def test_cross_track_figures_match_the_truth(recorded, metrics):
     expected = independent_cross_track(recorded.observed)
-    assert len(expected) > 3000
+    assert len(expected) > 1500
     assert metrics.position_source == "truth"
+    # The logged truth carries positions in 1e-7 degree steps (HIL_STATE_QUATERNION): up to 1.1 cm.
     assert metrics.cross_track_rms_m == pytest.approx(math.sqrt(np.mean(expected ** 2)), abs=0.005)
-    assert metrics.cross_track_max_m == pytest.approx(np.max(np.abs(expected)), abs=0.005)
+    assert metrics.cross_track_max_m == pytest.approx(np.max(np.abs(expected)), abs=0.012)
 
 
 def test_waypoint_visits_and_misses_match_the_truth(recorded, metrics):
@@ -76,10 +84,15 @@ def test_waypoint_visits_and_misses_match_the_truth(recorded, metrics):
 
 def test_estimator_energy_and_distance_figures_match_the_truth(recorded, metrics):
     observed = recorded.observed
-    error = np.array([math.remainder(e - t, 2 * math.pi) for e, t in zip(observed.estimated_yaw_rad, observed.yaw_rad)])
+    logged = [t > 0.0 and not round(t / PHYSICS_STEP_S) % TRUTH_PERIOD_STEPS for t in observed.time_s]
+    error = np.array([math.remainder(e - t, 2 * math.pi)
+                      for e, t, kept in zip(observed.estimated_yaw_rad, observed.yaw_rad, logged) if kept])
     assert metrics.heading_estimate_error_rms_rad == pytest.approx(math.sqrt(np.nanmean(error ** 2)), rel=1e-4)
     assert metrics.energy_j == pytest.approx(observed.energy_j[-1] - observed.energy_j[0], rel=0.01)
-    distance = sum(distance_m(a, b) for a, b in zip(observed.position, observed.position[1:]))
+    # as logged: every TRUTH_PERIOD_STEPS steps, in 1e-7 degree steps (the quantisation adds ~0.4 % of length)
+    track = [GeoPoint(round(p.lat_deg * 1e7) / 1e7, round(p.lon_deg * 1e7) / 1e7)
+             for p, kept in zip(observed.position, logged) if kept]
+    distance = sum(distance_m(a, b) for a, b in zip(track, track[1:]))
     assert metrics.distance_m == pytest.approx(distance, rel=1e-3)
 
 
@@ -101,9 +114,11 @@ def test_the_seeds_three_figures_and_the_summary_come_from_the_run_folder(record
     assert all(f'src="{name}.png"' in page for name in ("heading", "track", "speed"))
 
 
-def test_the_tlog_alone_gives_the_same_legs_visits_and_truth(recorded, metrics, tmp_path):
+def test_the_tlogs_alone_give_the_same_legs_visits_and_truth(recorded, metrics, tmp_path):
     files = find_run_files(recorded.folder)
-    from_tlog = run_from_tlog(files.tlogs, "tlog alone")
+    vehicle_kinds = {r.msg.get_type() for r in iter_tlog(files.tlogs[0])}
+    assert "HIL_SENSOR" not in vehicle_kinds and "HIL_STATE_QUATERNION" not in vehicle_kinds  # a boat's own tlog
+    from_tlog = run_from_tlog(files.tlogs + files.simulator_logs, "tlogs alone")
     from_state = load_run(recorded.folder)
     assert from_tlog.has_truth and from_tlog.problems == ()
     assert [(leg.seq, leg.target) for leg in from_tlog.legs] == [(leg.seq, leg.target) for leg in from_state.legs]
@@ -113,20 +128,23 @@ def test_the_tlog_alone_gives_the_same_legs_visits_and_truth(recorded, metrics, 
         [v.closest_m for v in metrics.waypoint_visits], abs=0.05)  # truth at 25 Hz instead of 50
     assert tlog_metrics.heading_estimate_error_rms_rad == pytest.approx(
         metrics.heading_estimate_error_rms_rad, rel=0.05)
-    assert tlog_metrics.energy_j == pytest.approx(metrics.energy_j, rel=0.01)
+    # the vehicle's BATTERY_STATUS at its telemetry rate, against the state log's 50 rows a second
+    assert tlog_metrics.energy_j == pytest.approx(metrics.energy_j, rel=0.05)
     figures = plot_run(from_tlog, tmp_path / "tlog-plots").figures
     assert {"heading", "track", "speed", "actuators", "battery", "estimator"} <= set(figures)
 
 
 def test_pymavlink_and_mavexplorers_loader_read_the_whole_tlog(recorded):
     grapher = pytest.importorskip("MAVProxy.modules.lib.grapher")
-    (path,) = find_run_files(recorded.folder).tlogs
+    files = find_run_files(recorded.folder)
+    for log_path in files.tlogs + files.simulator_logs:
+        log = mavutil.mavlink_connection(str(log_path), dialect=DIALECT)
+        count = 0
+        while log.recv_msg() is not None:
+            count += 1
+        assert count == len(list(iter_tlog(log_path))) > 2000
+    (path,) = files.tlogs
     ours = list(iter_tlog(path))
-    log = mavutil.mavlink_connection(str(path), dialect=DIALECT)
-    count = 0
-    while log.recv_msg() is not None:
-        count += 1
-    assert count == len(ours) > 10000
     # as MAVExplorer's loadfile opens it, then its grapher evaluates ATTITUDE.yaw
     explorer = mavutil.mavlink_connection(str(path), notimestamps=False, zero_time_base=False,
                                           progress_callback=lambda percent: None)
@@ -141,7 +159,8 @@ def test_pymavlink_and_mavexplorers_loader_read_the_whole_tlog(recorded):
 
 def test_replay_reproduces_the_recorded_estimate(recorded, tmp_path):
     result = replay_log(recorded.folder, tmp_path / "replay")
-    sensor_times = {r.msg.time_usec for r in iter_tlog(find_run_files(recorded.folder).tlogs[0], ("HIL_SENSOR",))}
+    sensor_times = {r.msg.time_usec for r in iter_tlog(find_run_files(recorded.folder).simulator_logs[0],
+                                                        ("HIL_SENSOR",))}
     assert result.sensor_source == "HIL_SENSOR" and result.imu_samples == len(sensor_times)
     assert result.difference_max_rad < 2e-6  # the state log keeps headings in float32
     assert result.replayed_metrics.heading_estimate_error_rms_rad == pytest.approx(
@@ -153,7 +172,7 @@ def test_replay_reproduces_the_recorded_estimate(recorded, tmp_path):
 def test_replay_shows_the_effect_of_a_changed_parameter(recorded, tmp_path):
     """Without the magnetic model every heading loses the declination, and nothing else changes."""
     result = replay_log(recorded.folder, tmp_path / "replay", {"COMPASS_AUTODEC": 0.0})
-    first_fix = next(iter_tlog(find_run_files(recorded.folder).tlogs[0], ("HIL_GPS",)))
+    first_fix = next(iter_tlog(find_run_files(recorded.folder).simulator_logs[0], ("HIL_GPS",)))
     gps = first_fix.msg
     from datetime import datetime, timezone
 
@@ -164,12 +183,13 @@ def test_replay_shows_the_effect_of_a_changed_parameter(recorded, tmp_path):
     assert result.difference_max_rad == pytest.approx(abs(declination), abs=1e-4)
 
 
-def test_replay_of_a_truncated_tlog_goes_up_to_the_break_and_says_so(recorded, tmp_path, caplog):
-    (tlog,) = find_run_files(recorded.folder).tlogs
+def test_replay_of_a_truncated_simulator_log_goes_up_to_the_break_and_says_so(recorded, tmp_path, caplog):
+    files = find_run_files(recorded.folder)
     cut = tmp_path / "cut"
     cut.mkdir()
-    data = tlog.read_bytes()
-    (cut / tlog.name).write_bytes(data[:len(data) // 2 + 3])
+    shutil.copy(files.tlogs[0], cut)
+    data = files.simulator_logs[0].read_bytes()
+    (cut / files.simulator_logs[0].name).write_bytes(data[:len(data) // 2 + 3])
     with caplog.at_level(logging.WARNING):
         result = replay_log(cut, tmp_path / "replay")
     assert any("truncated at byte" in p and "read" in p for p in result.problems)
@@ -197,7 +217,7 @@ def test_the_command_line_names_a_missing_or_unreplayable_log(recorded, tmp_path
 
 
 def test_a_failing_recorder_logs_once_and_never_raises_into_the_loop(tmp_path, caplog):
-    recorder = RunRecorder(tmp_path, lambda: 0.0, None, {})
+    recorder = RunRecorder(tmp_path, lambda: 0.0, {})
     with caplog.at_level(logging.ERROR):
         recorder.record(object(), 0.0)
         recorder.record(object(), 0.02)

@@ -1,7 +1,9 @@
-"""``mavboat sitl`` records its run: a folder under --log-dir with the tlog (ground-station, HIL and
-truth traffic, in simulated time) and the state log with truth; the user's --truth still gets the
-stream; ``mavboat plot`` on the log dir draws the run. Everything on 127.0.0.1."""
+"""``mavboat sitl`` records its run: a folder under --log-dir with the vehicle's tlog (ground-station
+traffic) and state log, and the simulator's log (HIL traffic and truth), all in simulated time from
+one instant; the user's --truth gets the stream; ``mavboat plot`` on the log dir draws the run with
+its truth. Everything on 127.0.0.1."""
 
+import json
 import os
 import signal
 import socket
@@ -124,12 +126,22 @@ def test_sitl_records_a_run_that_plots_with_its_truth(tmp_path, capsys):
     files = find_run_files(tmp_path / "logs")
     assert files.folder == folder and (folder / "run.json").is_file()
 
+    anchor_unix_s = json.loads((folder / "run.json").read_text())["tlog_anchor_unix_s"]
     records = list(iter_tlog(files.tlogs[0]))
     kinds = {(r.link, r.msg.get_type()) for r in records}
-    assert {(LINK_SIMULATOR, "HIL_SENSOR"), (LINK_SENT, "HIL_ACTUATOR_CONTROLS"), (LINK_TRUTH, "HIL_STATE_QUATERNION"),
-            (LINK_SENT, "ATTITUDE"), (LINK_GROUND_STATION, "MISSION_ITEM_INT"), (LINK_GROUND_STATION, "HEARTBEAT")
+    assert {(LINK_SENT, "ATTITUDE"), (LINK_GROUND_STATION, "MISSION_ITEM_INT"), (LINK_GROUND_STATION, "HEARTBEAT")
             } <= kinds
-    sensor_usec = [r.msg.time_usec for r in records if r.msg.get_type() == "HIL_SENSOR"]
+    assert not {kind for _, kind in kinds} & {"HIL_SENSOR", "HIL_ACTUATOR_CONTROLS", "HIL_STATE_QUATERNION"}
+    attitude = [r for r in records if r.msg.get_type() == "ATTITUDE"]
+    assert all(abs(r.unix_time_s - anchor_unix_s - r.msg.time_boot_ms * 1e-3) < 0.03 for r in attitude)
+
+    (simulator_log,) = files.simulator_logs
+    world = list(iter_tlog(simulator_log))
+    assert {(LINK_SIMULATOR, "HIL_SENSOR"), (LINK_SENT, "HIL_ACTUATOR_CONTROLS"), (LINK_TRUTH, "HIL_STATE_QUATERNION")
+            } <= {(r.link, r.msg.get_type()) for r in world}
+    stamped = [r for r in world if r.msg.get_type() in ("HIL_SENSOR", "HIL_STATE_QUATERNION")]
+    assert all(abs(r.unix_time_s - anchor_unix_s - r.msg.time_usec * 1e-6) < 1e-5 for r in stamped)  # one clock
+    sensor_usec = [r.msg.time_usec for r in world if r.msg.get_type() == "HIL_SENSOR"]
     sim_span_s = (sensor_usec[-1] - sensor_usec[0]) * 1e-6
     log_span_s = records[-1].unix_time_s - records[0].unix_time_s
     assert sim_span_s > 90.0 > wall_s  # faster than real time...

@@ -229,12 +229,17 @@ def test_signals_stop_promptly_with_status_zero(stop: signal.Signals) -> None:
         (["--speedup", "-1"], "--speedup"),
         (["--sysid", "0"], "--sysid"),
         (["--connect", "tcp:127.0.0.1:5760"], "cannot open link: the HIL link must be udpout:HOST:PORT"),
+        (["--truth", "udpout:127.0.0.1:notaport"], "--truth udpout:127.0.0.1:notaport"),
+        (["--log", "EXISTING"], "File exists"),
+        (["--log-max-mb", "0"], "--log-max-mb"),
     ],
 )
 def test_bad_arguments_exit_2_with_one_line(tmp_path: Path, args: list[str], fragment: str) -> None:
     bad = tmp_path / "bad.toml"
     bad.write_text("[wind]\nspeed_m_s = -3.0\n")
-    args = [str(bad) if arg == "BAD" else arg for arg in args]
+    existing = tmp_path / "simulator.tlog"
+    existing.write_bytes(b"another run's log")
+    args = [{"BAD": str(bad), "EXISTING": str(existing)}.get(arg, arg) for arg in args]
     env = dict(os.environ, PYTHONPATH=str(REPO_ROOT))
     result = subprocess.run(
         [sys.executable, "-m", "sitl", "--connect", "udpout:127.0.0.1:9", *args],
@@ -246,3 +251,4 @@ def test_bad_arguments_exit_2_with_one_line(tmp_path: Path, args: list[str], fra
     lines = result.stderr.decode().splitlines()
     assert result.returncode == 2
     assert len(lines) == 1 and lines[0].startswith("sitl: error: ") and fragment in lines[0], lines
+    assert existing.read_bytes() == b"another run's log"

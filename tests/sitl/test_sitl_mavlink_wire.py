@@ -10,7 +10,7 @@ import sitl.hil  # noqa: F401  (sets MAVLINK20 before pymavlink is imported)
 from pymavlink.dialects.v20 import ardupilotmega as mavlink
 
 from sitl.gps import GpsParams
-from sitl.hil import TRUTH_PERIOD_STEPS, matching_controls, sensor_payloads, truth_payloads
+from sitl.hil import TRUTH_PERIOD_STEPS, matching_reply, sensor_payloads, truth_payloads
 from sitl.hil_messages import message_from_fields
 from sitl.mavlink_wire import Fields, MessageClass, Mavlink2Writer, crc16, frames_in, padded_payload
 from sitl.scenario import Scenario
@@ -95,8 +95,9 @@ def test_reader_finds_intact_frames_between_noise() -> None:
     first, second = _controls_frame(10000), _controls_frame(20000, seq=1)
     data = b"\x00\xfd\x09junk" + first + b"\xfe\x05\xfd" + second + b"\xfd\x51"
     frames = frames_in(data, CONTROLS_CRC_EXTRAS)
-    assert [message_id for message_id, _ in frames] == [CONTROLS.id, CONTROLS.id]
-    assert [frame[10:-2] for frame in (first, second)] == [payload for _, payload in frames]
+    assert [message_id for message_id, _, _ in frames] == [CONTROLS.id, CONTROLS.id]
+    assert [frame[10:-2] for frame in (first, second)] == [payload for _, payload, _ in frames]
+    assert [first, second] == [frame for _, _, frame in frames]
 
 
 def test_reader_skips_a_bad_checksum_a_cut_frame_an_unknown_id_and_unknown_flags() -> None:
@@ -105,7 +106,7 @@ def test_reader_skips_a_bad_checksum_a_cut_frame_an_unknown_id_and_unknown_flags
     unknown_flags = bytes((good[0], good[1], 0x02)) + good[3:]
     heartbeat = mavlink.MAVLink_heartbeat_message(0, 0, 0, 0, 0, 3).pack(mavlink.MAVLink(None))
     assert frames_in(bad_crc + unknown_flags + heartbeat + good[:-5], CONTROLS_CRC_EXTRAS) == []
-    assert frames_in(bad_crc + good, CONTROLS_CRC_EXTRAS) == [(CONTROLS.id, good[10:-2])]
+    assert frames_in(bad_crc + good, CONTROLS_CRC_EXTRAS) == [(CONTROLS.id, good[10:-2], good)]
 
 
 def test_reader_takes_mavlink1_and_signed_frames() -> None:
@@ -117,18 +118,19 @@ def test_reader_takes_mavlink1_and_signed_frames() -> None:
     signed = message.pack(signer)
     assert signed[2] & 0x01 and len(signed) == 10 + signed[1] + 2 + 13
     frames = frames_in(version1 + signed, CONTROLS_CRC_EXTRAS)
-    assert len(frames) == 2
-    for _, payload in frames:
+    assert [frame for _, _, frame in frames] == [version1, signed]
+    for _, payload, _ in frames:
         assert CONTROLS.unpacker.unpack(padded_payload(CONTROLS, payload))[:6] == (40000, 0, 0.0, 0.0, -0.5, 0.75)
 
 
-def test_matching_controls_takes_the_frame_with_the_stamp_and_restores_cut_zeros() -> None:
-    datagram = _controls_frame(10000, rudder=0.9) + _controls_frame(20000, rudder=-0.125, throttle=0.0)
-    assert _controls_frame(20000, rudder=-0.125, throttle=0.0)[1] < CONTROLS.unpacker.size  # a cut payload
-    controls = matching_controls(datagram, 20000)
-    assert controls is not None and len(controls) == 16
+def test_matching_reply_takes_the_frame_with_the_stamp_and_restores_cut_zeros() -> None:
+    wanted = _controls_frame(20000, rudder=-0.125, throttle=0.0)
+    datagram = _controls_frame(10000, rudder=0.9) + wanted
+    assert wanted[1] < CONTROLS.unpacker.size  # a cut payload
+    controls, frame = matching_reply(datagram, 20000)
+    assert len(controls) == 16 and frame == wanted
     assert controls[2:4] == (-0.125, 0.0) and set(controls[4:]) == {0.0}
-    assert matching_controls(datagram, 30000) is None
+    assert matching_reply(datagram, 30000) is None
 
 
 def test_crc16_is_the_mavlink_x25_checksum() -> None:
