@@ -172,6 +172,7 @@ class Vehicle:
         self.seed_rudder = SeedRudderPid(self.params)
         self.seed_speed = SeedSpeedPid(self.params)
         self.guidance: Guidance | None = None
+        self._controllers_at_rest = True
         self.steering_terms = None
         self.speed_terms = None
         # Called with (vehicle, now_s) after every control step: the state log hooks in here.
@@ -534,6 +535,7 @@ class Vehicle:
         self.setpoint = setpoint
         self.steering_terms = self.speed_terms = None
         if setpoint.heading_rad is not None and nav is not None:
+            self._controllers_at_rest = False
             if self.seed_baseline:
                 steering = self.seed_rudder.update(setpoint.heading_rad, nav.yaw_rad, now_s)
             else:
@@ -542,6 +544,7 @@ class Vehicle:
             rudder, self.steering_terms = steering.rudder, steering.terms
         holding_speed = setpoint.speed_m_s is not None and nav is not None
         if holding_speed:
+            self._controllers_at_rest = False
             if self.seed_baseline:
                 speed = self.seed_speed.update(setpoint.speed_m_s, nav.ground_speed_m_s, now_s)
             else:
@@ -562,8 +565,11 @@ class Vehicle:
             record(self, now_s)
 
     def _reset_controllers(self) -> None:
+        if self._controllers_at_rest:
+            return  # nothing has run since the last reset (MANUAL and HOLD ask at every step)
         for controller in (self.heading_controller, self.speed_controller, self.seed_rudder, self.seed_speed):
             controller.reset()
+        self._controllers_at_rest = True
 
     def _nav_controller_output(self):
         guidance = self.guidance

@@ -26,6 +26,8 @@ HPA_TO_PA = 100.0
 RUDDER_CONTROL_INDEX = 2
 THROTTLE_CONTROL_INDEX = 3
 _LOCKSTEP_FLAG = 1
+_DISARMED_MODE = mavlink.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED
+_ARMED_MODE = _DISARMED_MODE | mavlink.MAV_MODE_FLAG_SAFETY_ARMED
 _UINT16_MAX = 65535
 _HIL_SENSOR = mavlink.MAVLINK_MSG_ID_HIL_SENSOR
 _HIL_GPS = mavlink.MAVLINK_MSG_ID_HIL_GPS
@@ -238,10 +240,9 @@ class HilBackend:
         controls = [0.0] * 16
         controls[RUDDER_CONTROL_INDEX] = float(command.rudder)
         controls[THROTTLE_CONTROL_INDEX] = float(command.throttle)
-        mode = mavlink.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED | (mavlink.MAV_MODE_FLAG_SAFETY_ARMED if armed else 0)
-        record = ACTUATOR_LAYOUT.record(time_usec=self._pending_sensor_usec, flags=_LOCKSTEP_FLAG,
-                                        controls=controls, mode=mode)
-        reply = self._endpoint.encoder.encode(ACTUATOR_LAYOUT, record)
+        mode = _ARMED_MODE if armed else _DISARMED_MODE
+        payload = ACTUATOR_LAYOUT.pack_flat(self._pending_sensor_usec, _LOCKSTEP_FLAG, *controls, mode)
+        reply = self._endpoint.encoder.frame(ACTUATOR_LAYOUT.msgid, ACTUATOR_LAYOUT.crc_extra_byte, payload)
         self._endpoint.send(reply)
         self._last_reply = reply
         self._answered_usec = self._pending_sensor_usec

@@ -1,8 +1,8 @@
 """MAVLink frames straight from the bytes: split, CRC-checked, payloads unpacked into tuples.
 
 pymavlink's parser walks a buffer byte by byte and builds a full message object per frame,
-about 8 us per HIL_SENSOR; at 300 messages per simulated second on the HIL link and the
-truth stream that was a tenth of the vehicle's time. The loopback links from our own
+about 8 us per HIL_SENSOR; at the 200-odd messages per simulated second of the HIL link
+that was a tenth of the vehicle's time. The loopback links from our own
 simulator carry a handful of known messages in whole frames, one datagram at a time, so
 this module cuts each datagram at the frame lengths, checks each CRC (with the message's
 CRC_EXTRA, by fastcrc, the C implementation pymavlink itself uses) and unpacks the payload
@@ -79,17 +79,9 @@ class PayloadLayout:
             return tuple.__new__(self.record, flat)
         return tuple.__new__(self.record, [flat[s] if n == 1 else flat[s:s + n] for s, n in self._spans])
 
-    def encode(self, record: tuple) -> bytes:
-        """The whole payload of ``record`` (a ``self.record``; arrays as sequences of their length)."""
-        if self._spans is None:
-            return self._pack(*record)
-        flat: list = []
-        for value, (_, count) in zip(record, self._spans):
-            if count == 1:
-                flat.append(value)
-            else:
-                flat.extend(value)
-        return self._pack(*flat)
+    def pack_flat(self, *fields) -> bytes:
+        """The payload, trimmed as MAVLink 2 sends it, of the fields in wire order with arrays flattened."""
+        return trimmed(self._pack(*fields))
 
 
 def layouts_for(message_classes: Iterable[type[mavlink.MAVLink_message]]) -> dict[int, PayloadLayout]:
@@ -172,10 +164,6 @@ class FrameEncoder:
         self.sysid = sysid
         self.compid = compid
         self._seq = 0
-
-    def encode(self, layout: PayloadLayout, record: tuple) -> bytes:
-        """The next frame carrying ``record`` of ``layout``'s message."""
-        return self.frame(layout.msgid, layout.crc_extra_byte, trimmed(layout.encode(record)))
 
     def frame(self, msgid: int, crc_extra_byte: bytes, payload: bytes) -> bytes:
         """The next frame carrying ``payload`` (already ``trimmed``) of message ``msgid``."""

@@ -42,10 +42,14 @@ class ParamService:
 
     def update(self, now_s: float) -> None:
         """Send the next slice of any PARAM_REQUEST_LIST in progress."""
+        if not self._queues:
+            return
         for ep in self._router.endpoints:
             queue = self._queues.get(ep.index)
             for _ in range(min(LIST_BATCH, len(queue) if queue else 0)):
                 self._router.send(ep, self.value_message(queue.popleft()))
+            if queue is not None and not queue:
+                del self._queues[ep.index]
 
     def _on_list(self, ep: Endpoint, msg: mavlink.MAVLink_message) -> None:
         if self._router.is_for_us(msg):

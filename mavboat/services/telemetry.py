@@ -63,6 +63,7 @@ class Telemetry:
         self._builders: dict[str, Builder] = {}
         self._ids: dict[int, str] = {}
         self._next_due: dict[tuple[int, str], float] = {}
+        self._name_due_s: dict[str, float] = {}  # per message: the earliest of its links' next times
         self._earliest_due_s = 0.0
         router.subscribe("REQUEST_DATA_STREAM", self._on_request_data_stream)
         commands.register(mavlink.MAV_CMD_SET_MESSAGE_INTERVAL, self._set_message_interval)
@@ -87,6 +88,7 @@ class Telemetry:
         else:
             ep.stream_intervals_s[name] = interval_s
         self._next_due.pop((ep.index, name), None)
+        self._name_due_s.pop(name, None)
         self._earliest_due_s = 0.0
 
     def update(self, now_s: float) -> None:
@@ -96,21 +98,28 @@ class Telemetry:
         earliest = math.inf
         endpoints = self._router.endpoints
         next_due = self._next_due
+        name_due_s = self._name_due_s
         for name, builder in self._builders.items():
+            name_due = name_due_s.get(name, 0.0)
+            if now_s + 1e-9 < name_due:
+                if name_due < earliest:
+                    earliest = name_due
+                continue
             due_on = []
+            name_due = math.inf
             for ep in endpoints:
                 interval = self.interval_s(ep, name)
                 if interval <= 0:
                     continue
                 key = (ep.index, name)
                 due = next_due.get(key, 0.0)
-                if now_s + 1e-9 < due:
-                    earliest = min(earliest, due)
-                    continue
-                due = max(due + interval, now_s + 0.5 * interval) if due else now_s + interval
-                next_due[key] = due
-                earliest = min(earliest, due)
-                due_on.append(ep)
+                if now_s + 1e-9 >= due:
+                    due = max(due + interval, now_s + 0.5 * interval) if due else now_s + interval
+                    next_due[key] = due
+                    due_on.append(ep)
+                name_due = min(name_due, due)
+            name_due_s[name] = name_due
+            earliest = min(earliest, name_due)
             if due_on:
                 msg = builder()
                 if msg is not None:

@@ -124,20 +124,20 @@ def test_encoder_makes_pymavlinks_frames_byte_for_byte():
         time_usec, mode, flags = rng.randrange(2**50), rng.choice([0, 129]), rng.choice([0, 1])
         expected = mavlink.MAVLink_hil_actuator_controls_message(time_usec, controls, mode, flags).pack(reference)
         reference.seq = (reference.seq + 1) % 256  # as MAVLink.send does after packing
-        record = ACTUATOR_LAYOUT.record(time_usec=time_usec, flags=flags, controls=controls, mode=mode)
-        assert encoder.encode(ACTUATOR_LAYOUT, record) == expected
+        payload = ACTUATOR_LAYOUT.pack_flat(time_usec, flags, *controls, mode)
+        assert encoder.frame(ACTUATOR_LAYOUT.msgid, ACTUATOR_LAYOUT.crc_extra_byte, payload) == expected
 
 
 def test_an_all_zero_payload_keeps_one_byte():
     layout = PayloadLayout(mavlink.MAVLink_hil_actuator_controls_message)
-    frame = FrameEncoder(1, 1).encode(layout, layout.record(0, 0, [0.0] * 16, 0))
+    frame = FrameEncoder(1, 1).frame(layout.msgid, layout.crc_extra_byte, layout.pack_flat(0, 0, *[0.0] * 16, 0))
     (msg,) = mavlink.MAVLink(None).parse_buffer(frame)
     assert frame[1] == 1 and msg.time_usec == 0 and list(msg.controls) == [0.0] * 16
 
 
 def test_payload_longer_than_known_is_cut_to_the_known_fields():
     (layout,) = layouts_for([mavlink.MAVLink_hil_rc_inputs_raw_message]).values()
-    payload = layout.encode(layout.record(5, *range(1, 13), 9)) + b"\x01\x02"  # a newer dialect's extension
+    payload = layout.pack_flat(5, *range(1, 13), 9) + b"\x01\x02"  # a newer dialect's extension
     assert layout.decode(payload).rssi == 9
 
 
