@@ -247,8 +247,8 @@ class AngleBiasKalman:
         else:
             self._filter.x[2 * channel, 0] = value
 
-    def predict(self, rates_rad_s: np.ndarray | Sequence[float], dt_s: float) -> None:
-        """Propagate every channel by its gyro rate over dt.
+    def predict(self, rates_rad_s: np.ndarray | Sequence[float], dt_s: float) -> Sequence[float]:
+        """Propagate every channel by its gyro rate over dt; returns the predicted state.
 
         Parameters
         ----------
@@ -256,8 +256,14 @@ class AngleBiasKalman:
             Measured rate of each channel's angle, rad/s (bias not removed).
         dt_s : float
             Time step, s, > 0.
+
+        Returns
+        -------
+        sequence of float
+            ``[angle_0, bias_0, angle_1, bias_1, ...]`` after the prediction (read it, do not keep it).
         """
-        rates = self._channel_values("rates_rad_s", rates_rad_s)
+        rates = rates_rad_s if type(rates_rad_s) is tuple and len(rates_rad_s) == self._n else (
+            self._channel_values("rates_rad_s", rates_rad_s))
         if not math.isfinite(sum(rates)) and not all(map(math.isfinite, rates)):  # a finite sum: all finite
             raise ValueError(f"rates_rad_s must be {self._n} finite values, got {rates_rad_s!r}")
         if dt_s != self._dt_s:
@@ -277,29 +283,36 @@ class AngleBiasKalman:
             for row in self._wrap_state_rows:
                 state[row] = wrap_angle_rad(state[row])
             self._pending_prior = steady.prior_covariance
-            return
+            return state
         self._leave_steady_state()
         self._rates[:] = rates
         self._cycle_start_covariance = self._filter.P
         self._filter.predict(u=self._rates_column)
         self._wrap_state()
+        return self._filter.x.ravel().tolist()
 
-    def update(self, angles_rad: np.ndarray | Sequence[float]) -> None:
-        """Correct the channels with measured angles; NaN marks a channel not measured.
+    def update(self, angles_rad: np.ndarray | Sequence[float]) -> Sequence[float]:
+        """Correct the channels with measured angles (NaN marks a channel not measured); returns the state.
 
         Parameters
         ----------
         angles_rad : ndarray, shape (n,), or tuple of n floats
             Measured angle per channel, rad; NaN (or infinite) entries are skipped.
+
+        Returns
+        -------
+        sequence of float
+            ``[angle_0, bias_0, angle_1, bias_1, ...]`` after the correction (read it, do not keep it).
         """
-        angles = self._channel_values("angles_rad", angles_rad)
+        angles = angles_rad if type(angles_rad) is tuple and len(angles_rad) == self._n else (
+            self._channel_values("angles_rad", angles_rad))
         measured = self._all_measured if math.isfinite(sum(angles)) else tuple(map(math.isfinite, angles))
         model = self._measurement_models.get(measured)
         if model is None:
             if not any(measured):
                 self._leave_steady_state()
                 self._cycle_start_covariance = None
-                return
+                return self._filter.x.ravel().tolist()
             model = self._measurement_model(measured)
         steady = self._steady
         state = self._steady_state_values
@@ -322,7 +335,7 @@ class AngleBiasKalman:
             for row in self._wrap_state_rows:
                 state[row] = wrap_angle_rad(state[row])
             self._pending_prior = None
-            return
+            return state
         self._leave_steady_state()
         values = model.measurement_values
         values[:] = model.pick(angles)
@@ -334,6 +347,7 @@ class AngleBiasKalman:
         self._filter.update(model.measurement, R=model.noise, H=model.matrix)
         self._settle_if_fixed_point(model, prior_covariance)
         self._wrap_state()
+        return self._steady_state_values if self._steady_state_values is not None else self._filter.x.ravel().tolist()
 
     def angles_and_biases(self) -> tuple[list[float], list[float]]:
         """Angle (rad) and gyro-bias (rad/s) estimate per channel, as two lists of floats."""

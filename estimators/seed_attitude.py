@@ -28,7 +28,7 @@ it at 0 deg), and a held compass sample is used only while it is younger than
 
 import math
 from dataclasses import dataclass, field
-from typing import Literal
+from typing import Literal, Sequence
 
 import numpy as np
 
@@ -44,6 +44,7 @@ from estimators.tilt_compass import (
 
 _ROLL, _PITCH, _YAW = 0, 1, 2
 _FLOAT64 = np.dtype(np.float64)
+_new_record = tuple.__new__
 
 
 @dataclass(frozen=True)
@@ -172,28 +173,28 @@ class SeedAttitudeEstimator:
             kalman.set_angle(_ROLL, measured_roll_rad)
             kalman.set_angle(_PITCH, measured_pitch_rad)
             self._tilt_initialised = True
-        kalman.predict((rate_x, rate_y, rate_z), dt_s)
+        predicted = kalman.predict((rate_x, rate_y, rate_z), dt_s)
 
         mag_accepted = mag is not None and self._magnetometer.offer_xyz(*mag)
         self._mag_age_s = 0.0 if mag_accepted else self._mag_age_s + dt_s
         held_sample_t = self._magnetometer.last_good_xyz_t
         measured_heading_rad = math.nan
         if held_sample_t is not None and self._mag_age_s <= self._mag_hold_limit_s:
-            (roll_rad, pitch_rad, _), _ = kalman.angles_and_biases()
-            measured_heading_rad = self._heading_from_mag(*held_sample_t, roll_rad, pitch_rad)
+            measured_heading_rad = self._heading_from_mag(*held_sample_t, predicted[0], predicted[2])
             if not self._heading_initialised:
                 kalman.set_angle(_YAW, measured_heading_rad)
                 self._heading_initialised = True
-        kalman.update((measured_roll_rad, measured_pitch_rad, measured_heading_rad))
+        state = kalman.update((measured_roll_rad, measured_pitch_rad, measured_heading_rad))
 
         self._declination_rad = declination_rad
-        angles, biases = kalman.angles_and_biases()
+        angles = (state[0], state[2], state[4])
+        biases = (state[1], state[3], state[5])
         self._rates_rad_s = (rate_x - biases[0], rate_y - biases[1], rate_z - biases[2])
         mag_valid = mag is None or isfinite(sum(mag)) or all(map(isfinite, mag))
         return self._estimate(angles, biases, mag_accepted=mag_accepted, inputs_valid=mag_valid)
 
     def _estimate(
-        self, angles: list[float], biases: list[float], mag_accepted: bool, inputs_valid: bool
+        self, angles: Sequence[float], biases: Sequence[float], mag_accepted: bool, inputs_valid: bool
     ) -> AttitudeEstimate:
         roll_rad, pitch_rad, magnetic_heading_rad = angles
         covariance_view = self._kalman.angle_variances_rad2
@@ -211,18 +212,19 @@ class SeedAttitudeEstimator:
             and self._variances_within_bound
         )
         roll_rate, pitch_rate, yaw_rate = self._rates_rad_s
-        return AttitudeEstimate(
+        # tuple.__new__ in field order: the NamedTuple constructor is a Python function (0.25 us, 100 times a second)
+        return _new_record(AttitudeEstimate, (
             roll_rad,
             pitch_rad,
             wrap_angle_rad(magnetic_heading_rad + self._declination_rad),
             roll_rate,
             pitch_rate,
             yaw_rate,
-            (biases[0], biases[1], biases[2]),
+            tuple(biases),
             self._variances,
             mag_accepted,
             healthy,
-        )
+        ))
 
 
 def _floats3(name: str, value: np.ndarray | tuple[float, float, float]) -> tuple[float, float, float]:

@@ -47,6 +47,15 @@ def pwm_to_unit(pwm_us: float) -> float:
     return max(-1.0, min(1.0, (pwm_us - PWM_CENTRE_US) / PWM_HALF_RANGE_US))
 
 
+def _channel(channel: int, override: dict[int, int] | None, rc_channels_us: tuple[int, ...]) -> int | None:
+    """Channel ``channel`` from the fresh override (None: none), else from the fresh receiver channels."""
+    if override is not None and channel in override:
+        return override[channel]
+    if channel <= len(rc_channels_us):
+        return rc_channels_us[channel - 1]
+    return None
+
+
 class PilotInput:
     """Holds the latest sticks from each source and says which one counts now."""
 
@@ -87,11 +96,8 @@ class PilotInput:
 
     def channel_us(self, channel: int, now_s: float) -> int | None:
         """Channel value after overrides, or None when neither source has it fresh."""
-        if self._override_fresh(now_s) and channel in self._override:
-            return self._override[channel]
-        if self.rc_fresh(now_s) and channel <= len(self._rc.channels_us):
-            return self._rc.channels_us[channel - 1]
-        return None
+        override = self._override if self._override_fresh(now_s) else None
+        return _channel(channel, override, self._rc.channels_us if self.rc_fresh(now_s) else ())
 
     def sticks(self, now_s: float) -> Sticks:
         """The demand that counts now: fresh MANUAL_CONTROL, else overrides, else RC, else neutral."""
@@ -99,11 +105,13 @@ class PilotInput:
         if self._manual is not None and self._manual_time_s is not None and now_s - self._manual_time_s <= timeout:
             steering, throttle = self._manual
             return Sticks(steering, throttle, "gcs")
-        steering_us = self.channel_us(STEERING_CHANNEL, now_s)
-        throttle_us = self.channel_us(THROTTLE_CHANNEL, now_s)
+        override = self._override if self._override_fresh(now_s) else None
+        rc = self._rc.channels_us if self.rc_fresh(now_s) else ()
+        steering_us = _channel(STEERING_CHANNEL, override, rc)
+        throttle_us = _channel(THROTTLE_CHANNEL, override, rc)
         if steering_us is None and throttle_us is None:
             return NEUTRAL
-        source = "override" if self._override_fresh(now_s) else "rc"
+        source = "override" if override is not None else "rc"
         steering = pwm_to_unit(steering_us) if steering_us else 0.0
         throttle = max(0.0, pwm_to_unit(throttle_us)) if throttle_us else 0.0
         return Sticks(steering, throttle, source)

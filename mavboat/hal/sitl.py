@@ -29,6 +29,7 @@ _LOCKSTEP_FLAG = 1
 _DISARMED_MODE = mavlink.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED
 _ARMED_MODE = _DISARMED_MODE | mavlink.MAV_MODE_FLAG_SAFETY_ARMED
 _UINT16_MAX = 65535
+_new_record = tuple.__new__
 _HIL_SENSOR = mavlink.MAVLINK_MSG_ID_HIL_SENSOR
 _HIL_GPS = mavlink.MAVLINK_MSG_ID_HIL_GPS
 _HIL_RC_INPUTS_RAW = mavlink.MAVLINK_MSG_ID_HIL_RC_INPUTS_RAW
@@ -36,15 +37,19 @@ _BATTERY_STATUS = mavlink.MAVLINK_MSG_ID_BATTERY_STATUS
 
 
 def imu_from_hil(msg: mavlink.MAVLink_message) -> ImuSample:
-    """HIL_SENSOR (m/s^2, rad/s, gauss, hPa) as an ImuSample in SI."""
-    return ImuSample(
-        time_s=msg.time_usec * 1e-6,
-        accel_m_s2=(msg.xacc, msg.yacc, msg.zacc),
-        gyro_rad_s=(msg.xgyro, msg.ygyro, msg.zgyro),
-        mag_t=(msg.xmag * GAUSS_TO_TESLA, msg.ymag * GAUSS_TO_TESLA, msg.zmag * GAUSS_TO_TESLA),
-        pressure_pa=msg.abs_pressure * HPA_TO_PA,
-        temperature_c=msg.temperature,
-    )
+    """HIL_SENSOR (m/s^2, rad/s, gauss, hPa) as an ImuSample in SI.
+
+    Built with ``tuple.__new__`` in field order: a NamedTuple's keyword constructor is a
+    Python function, a quarter of a microsecond at 100 samples a second.
+    """
+    return _new_record(ImuSample, (
+        msg.time_usec * 1e-6,  # time_s
+        (msg.xacc, msg.yacc, msg.zacc),  # accel_m_s2
+        (msg.xgyro, msg.ygyro, msg.zgyro),  # gyro_rad_s
+        (msg.xmag * GAUSS_TO_TESLA, msg.ymag * GAUSS_TO_TESLA, msg.zmag * GAUSS_TO_TESLA),  # mag_t
+        msg.abs_pressure * HPA_TO_PA,  # pressure_pa
+        msg.temperature,  # temperature_c
+    ))
 
 
 def gps_from_hil(msg: mavlink.MAVLink_message) -> GpsFix:
