@@ -3,7 +3,7 @@
 Why this format: the loop writes 50 rows a second and must spend microseconds on each,
 so rows are packed as float64 into a buffer and written once a block is full, converted in one numpy
 call to a packed structured dtype (float64 where precision needs it, float32 and small
-integers elsewhere: about 330 bytes a row, 60 MB an hour). Reading needs numpy alone:
+integers elsewhere: about 280 bytes a row, 50 MB an hour). Reading needs numpy alone:
 one ``np.frombuffer`` per block gives named columns. CSV would be five times larger and
 slow to write; ``.npy``/``.npz`` cannot be appended to safely; HDF5 and Parquet add a
 dependency; DataFlash needs its own FMT machinery (research B3: not for now).

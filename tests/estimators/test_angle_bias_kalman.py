@@ -365,3 +365,22 @@ def test_variances_are_read_only_snapshots() -> None:
         bank.predict((0.0,), 0.01)
         bank.update((0.1,))
     np.testing.assert_array_equal(variances, kept)
+
+
+def test_predict_and_update_hand_back_the_state_they_leave_settling_settled_and_partly_measured() -> None:
+    bank = AngleBiasKalman(SEED_TUNING, wraps=[False, True])
+    rng = np.random.default_rng(3)
+
+    def state_now() -> list[float]:
+        angles, biases = bank.angles_and_biases()
+        return [value for pair in zip(angles, biases) for value in pair]
+
+    for step in range(3000):  # partly measured now and then at first, then settling and settled
+        rates = (float(rng.normal(0.0, 0.01)), float(rng.normal(0.0, 0.01)))
+        assert list(bank.predict(rates, 0.01)) == state_now()
+        partial = step < 500 and step % 7 == 0
+        measured = (float(rng.normal(0.1, 0.03)), math.nan if partial else float(rng.normal(3.1, 0.03)))
+        assert list(bank.update(measured)) == state_now()
+    assert bank.settled
+    assert list(bank.predict(np.array([0.0, 0.0]), 0.01)) == state_now()
+    assert list(bank.update(np.array([0.1, 3.0]))) == state_now()
