@@ -349,6 +349,24 @@ class AngleBiasKalman:
         self._wrap_state()
         return self._steady_state_values if self._steady_state_values is not None else self._filter.x.ravel().tolist()
 
+    def settled_step(self, dt_s: float) -> tuple[list[float], float, tuple[tuple[float, float], ...]] | None:
+        """(live state, step, gains) when ``predict(dt_s)`` and a full ``update`` would both run settled, else None.
+
+        For a caller that runs the settled cycle of its own channels in one go (the seed
+        estimator: 100 cycles a second, where two calls and their loops cost more than the
+        arithmetic). It must change the state in place exactly as ``predict`` and ``update``
+        do when settled: per channel ``angle = (angle + -step * bias) + step * rate``, wrap,
+        then ``angle = angle + k_angle * innovation`` and ``bias += k_bias * innovation``, wrap.
+        The covariance stays at its fixed point.
+        """
+        steady = self._steady
+        state = self._steady_state_values
+        if (state is None or steady is None or self._pending_prior is not None or dt_s != self._dt_s
+                or steady.time_step is not self._time_step
+                or steady.measurement is not self._measurement_models.get(self._all_measured)):
+            return None
+        return state, steady.time_step.dt_s, steady.gains
+
     def angles_and_biases(self) -> tuple[list[float], list[float]]:
         """Angle (rad) and gyro-bias (rad/s) estimate per channel, as two lists of floats."""
         state = self._steady_state_values

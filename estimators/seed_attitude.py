@@ -173,18 +173,23 @@ class SeedAttitudeEstimator:
             kalman.set_angle(_ROLL, measured_roll_rad)
             kalman.set_angle(_PITCH, measured_pitch_rad)
             self._tilt_initialised = True
-        predicted = kalman.predict((rate_x, rate_y, rate_z), dt_s)
-
         mag_accepted = mag is not None and self._magnetometer.offer_xyz(*mag)
         self._mag_age_s = 0.0 if mag_accepted else self._mag_age_s + dt_s
         held_sample_t = self._magnetometer.last_good_xyz_t
-        measured_heading_rad = math.nan
-        if held_sample_t is not None and self._mag_age_s <= self._mag_hold_limit_s:
-            measured_heading_rad = self._heading_from_mag(*held_sample_t, predicted[0], predicted[2])
-            if not self._heading_initialised:
-                kalman.set_angle(_YAW, measured_heading_rad)
-                self._heading_initialised = True
-        state = kalman.update((measured_roll_rad, measured_pitch_rad, measured_heading_rad))
+        compass_usable = held_sample_t is not None and self._mag_age_s <= self._mag_hold_limit_s
+        settled = kalman.settled_step(dt_s) if compass_usable and self._heading_initialised else None
+        if settled is not None:
+            state = self._settled_cycle(settled, rate_x, rate_y, rate_z, measured_roll_rad, measured_pitch_rad,
+                                        held_sample_t)
+        else:
+            predicted = kalman.predict((rate_x, rate_y, rate_z), dt_s)
+            measured_heading_rad = math.nan
+            if compass_usable:
+                measured_heading_rad = self._heading_from_mag(*held_sample_t, predicted[0], predicted[2])
+                if not self._heading_initialised:
+                    kalman.set_angle(_YAW, measured_heading_rad)
+                    self._heading_initialised = True
+            state = kalman.update((measured_roll_rad, measured_pitch_rad, measured_heading_rad))
 
         self._declination_rad = declination_rad
         angles = (state[0], state[2], state[4])
@@ -192,6 +197,34 @@ class SeedAttitudeEstimator:
         self._rates_rad_s = (rate_x - biases[0], rate_y - biases[1], rate_z - biases[2])
         mag_valid = mag is None or isfinite(sum(mag)) or all(map(isfinite, mag))
         return self._estimate(angles, biases, mag_accepted=mag_accepted, inputs_valid=mag_valid)
+
+    def _settled_cycle(
+        self,
+        settled: tuple[list[float], float, tuple[tuple[float, float], ...]],
+        rate_x: float,
+        rate_y: float,
+        rate_z: float,
+        measured_roll_rad: float,
+        measured_pitch_rad: float,
+        held_sample_t: tuple[float, float, float],
+    ) -> list[float]:
+        """Predict, heading from the predicted tilt, update: ``AngleBiasKalman.settled_step``'s arithmetic
+        for the three channels written out, bit for bit what ``predict`` and ``update`` give settled."""
+        state, step_s, ((roll_gain, roll_bias_gain), (pitch_gain, pitch_bias_gain), (yaw_gain, yaw_bias_gain)) = settled
+        state[0] = (state[0] + -step_s * state[1]) + step_s * rate_x
+        state[2] = (state[2] + -step_s * state[3]) + step_s * rate_y
+        predicted_yaw = state[4] = wrap_angle_rad((state[4] + -step_s * state[5]) + step_s * rate_z)
+        measured_heading_rad = self._heading_from_mag(*held_sample_t, state[0], state[2])
+        innovation = measured_roll_rad - state[0]
+        state[0] = state[0] + roll_gain * innovation
+        state[1] += roll_bias_gain * innovation
+        innovation = measured_pitch_rad - state[2]
+        state[2] = state[2] + pitch_gain * innovation
+        state[3] += pitch_bias_gain * innovation
+        innovation = (predicted_yaw + wrap_angle_rad(measured_heading_rad - predicted_yaw)) - predicted_yaw
+        state[4] = wrap_angle_rad(predicted_yaw + yaw_gain * innovation)
+        state[5] += yaw_bias_gain * innovation
+        return state
 
     def _estimate(
         self, angles: Sequence[float], biases: Sequence[float], mag_accepted: bool, inputs_valid: bool

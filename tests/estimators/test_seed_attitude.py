@@ -366,3 +366,28 @@ def test_estimate_arrays_keep_their_values_through_later_updates() -> None:
     for estimate, biases, variances in kept:
         np.testing.assert_array_equal(estimate.gyro_bias_rad_s, biases)
         np.testing.assert_array_equal(estimate.angle_variances_rad2, variances)
+
+
+def test_the_settled_cycle_in_one_go_is_bit_for_bit_the_filters_own_predict_and_update() -> None:
+    rng = np.random.default_rng(11)
+    fused, reference = SeedAttitudeEstimator(), SeedAttitudeEstimator()
+    reference._kalman.settled_step = lambda dt_s: None  # always the filter's own predict and update
+    field_t = np.array([2.2e-5, 1.0e-6, 4.0e-5])
+    fused_steps = 0
+    for step in range(8000):
+        heel = 0.2 * math.sin(step * 0.003)
+        accel = (float(rng.normal(0.0, 0.2)), float(-9.81 * math.sin(heel) + rng.normal(0.0, 0.2)),
+                 float(-9.81 * math.cos(heel) + rng.normal(0.0, 0.2)))
+        gyro = tuple(float(v) for v in rng.normal(0.0, 0.02, 3))
+        yaw = 3.1 + 0.3 * math.sin(step * 0.002)  # across +-180 deg
+        mag = (float(field_t[0] * math.cos(yaw)), float(-field_t[0] * math.sin(yaw)), float(field_t[2]))
+        if step % 97 == 0:
+            mag = (1e-3, 0.0, 0.0)  # out of the gate: rejected, the held sample is used
+        elif 3000 <= step < 3030:
+            mag = None  # a compass outage longer than the hold limit: heading on the gyro alone
+        dt_s = 0.0100004 if step in (2500, 6500) else 0.01  # timestamp jitter now and then
+        fused_steps += fused._kalman.settled_step(dt_s) is not None
+        got = fused.update(accel, gyro, mag, dt_s, 0.05)
+        expected = reference.update(accel, gyro, mag, dt_s, 0.05)
+        assert tuple(got) == tuple(expected), step
+    assert fused_steps > 4000  # settled (after ~1150 steps, and again after the outage): the fused cycle ran
