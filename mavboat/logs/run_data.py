@@ -275,13 +275,8 @@ def _truth_from_columns(log: StateLog, t0: float) -> dict:
     rows = finite[np.sort(first)]
     t = truth_time[rows] - t0
 
-    def values(name: str) -> np.ndarray:
-        return log.column(name)[rows]
-
-    return dict(heading_true=Series(t, values("truth_yaw_rad")), roll_true=Series(t, values("truth_roll_rad")),
-                pitch_true=Series(t, values("truth_pitch_rad")),
-                speed_true=Series(t, np.hypot(values("truth_vel_north_m_s"), values("truth_vel_east_m_s"))),
-                track_true=Track(t, values("truth_lat_deg"), values("truth_lon_deg")))
+    return _truth_series(t, *(log.column(f"truth_{name}")[rows] for name in (
+        "lat_deg", "lon_deg", "roll_rad", "pitch_rad", "yaw_rad", "vel_north_m_s", "vel_east_m_s")))
 
 
 def _truth_from_simulator_logs(paths: Sequence[Path], t0: float, problems: list[str]) -> dict:
@@ -290,17 +285,17 @@ def _truth_from_simulator_logs(paths: Sequence[Path], t0: float, problems: list[
     last_usec = -1
     for record in iter_tlogs(paths, ("HIL_STATE_QUATERNION",), problems):
         msg = record.msg
-        if msg.time_usec <= last_usec:
-            continue
-        last_usec = msg.time_usec
-        roll, pitch, yaw = euler_from_quaternion(*msg.attitude_quaternion)
-        rows.append((msg.time_usec * 1e-6 - t0, msg.lat / 1e7, msg.lon / 1e7, roll, pitch, yaw,
-                     msg.vx * 0.01, msg.vy * 0.01))
-    if not rows:
-        return {}
-    t, lat, lon, roll, pitch, yaw, vn, ve = _columns(rows, 7)
+        if msg.time_usec > last_usec:
+            last_usec = msg.time_usec
+            rows.append((msg.time_usec * 1e-6 - t0, *_extract(msg)))
+    return _truth_series(*_columns(rows, 7)) if rows else {}
+
+
+def _truth_series(t: np.ndarray, lat: np.ndarray, lon: np.ndarray, roll: np.ndarray, pitch: np.ndarray,
+                  yaw: np.ndarray, north: np.ndarray, east: np.ndarray) -> dict:
+    """The RunData truth fields of samples at ``t`` (degrees, rad, m/s over ground)."""
     return dict(heading_true=Series(t, yaw), roll_true=Series(t, roll), pitch_true=Series(t, pitch),
-                speed_true=Series(t, np.hypot(vn, ve)), track_true=Track(t, lat, lon))
+                speed_true=Series(t, np.hypot(north, east)), track_true=Track(t, lat, lon))
 
 
 # --------------------------------------------------------------------------------------------- tlog
@@ -447,9 +442,7 @@ def run_from_tlog(paths: Sequence[Path], name: str, progress: ProgressCallback |
     data["current"] = series_of(battery_kind, 2, 1)
     truth_kind = next((kind for kind in TRUTH_MESSAGE_TYPES if truth_rows.get(kind)), None)
     if truth_kind is not None:  # one kind only: mavboat's simulator sends two messages per truth sample
-        t, lat, lon, roll, pitch, yaw, vn, ve = _columns(truth_rows[truth_kind], 7)
-        data.update(heading_true=Series(t, yaw), roll_true=Series(t, roll), pitch_true=Series(t, pitch),
-                    speed_true=Series(t, np.hypot(vn, ve)), track_true=Track(t, lat, lon))
+        data.update(_truth_series(*_columns(truth_rows[truth_kind], 7)))
 
     homes = rows_of("HOME_POSITION")
     home = GeoPoint(homes[-1][1], homes[-1][2]) if homes else None
