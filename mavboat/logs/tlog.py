@@ -32,10 +32,6 @@ logger = logging.getLogger(__name__)
 
 LINK_GROUND_STATION = 0
 """Low timestamp bits of a packet received from a ground-station link."""
-LINK_SIMULATOR = 1
-"""Low timestamp bits of a HIL frame from the simulator (in the simulator's log)."""
-LINK_TRUTH = 2
-"""Low timestamp bits of a ground-truth frame (in the simulator's log)."""
 LINK_SENT = 3
 """Low timestamp bits of a packet the vehicle sent (on any link)."""
 

@@ -19,7 +19,8 @@ from mission.builders import cycle_mission
 from mavboat.cli import main
 from mavboat.logs.run_data import load_run
 from mavboat.logs.run_folder import find_run_files, run_folders
-from mavboat.logs.tlog import LINK_GROUND_STATION, LINK_SENT, LINK_SIMULATOR, LINK_TRUTH
+from mavboat.logs.tlog import LINK_GROUND_STATION, LINK_SENT
+from sitl.tlog import LINK_HIL, LINK_TRUTH, LINK_VEHICLE
 from mavboat.logs.tlog_reader import iter_tlog
 from mavboat.mavlink import DIALECT, mavlink, mavutil
 from mavboat.metrics import compute_metrics
@@ -137,7 +138,7 @@ def test_sitl_records_a_run_that_plots_with_its_truth(tmp_path, capsys):
 
     (simulator_log,) = files.simulator_logs
     world = list(iter_tlog(simulator_log))
-    assert {(LINK_SIMULATOR, "HIL_SENSOR"), (LINK_SENT, "HIL_ACTUATOR_CONTROLS"), (LINK_TRUTH, "HIL_STATE_QUATERNION")
+    assert {(LINK_HIL, "HIL_SENSOR"), (LINK_VEHICLE, "HIL_ACTUATOR_CONTROLS"), (LINK_TRUTH, "HIL_STATE_QUATERNION")
             } <= {(r.link, r.msg.get_type()) for r in world}
     stamped = [r for r in world if r.msg.get_type() in ("HIL_SENSOR", "HIL_STATE_QUATERNION")]
     assert all(abs(r.unix_time_s - anchor_unix_s - r.msg.time_usec * 1e-6) < 1e-5 for r in stamped)  # one clock

@@ -6,7 +6,8 @@ import struct
 import pytest
 
 from mavboat.logs.segments import SegmentedFile
-from mavboat.logs.tlog import LINK_GROUND_STATION, LINK_SENT, LINK_SIMULATOR, LINK_TRUTH, TlogWriter
+from mavboat.logs.tlog import LINK_GROUND_STATION, LINK_SENT, TlogWriter
+from sitl.tlog import LINK_HIL, LINK_TRUTH
 from mavboat.logs.tlog_reader import iter_tlog
 from mavboat.mavlink import DIALECT, mavlink, mavutil
 
@@ -25,7 +26,7 @@ def messages():
         (mavlink.MAVLink_attitude_message(1234, 0.1, -0.2, 2.5, 0.01, 0.02, 0.03), LINK_SENT),
         (mavlink.MAVLink_heartbeat_message(6, 8, 0, 0, 4, 3), LINK_GROUND_STATION),
         (mavlink.MAVLink_hil_sensor_message(10_000, 0.1, 0.2, -9.8, 0.01, 0.02, 0.03, 0.2, 0.01, 0.4, 1013.0, 0.0,
-                                            0.0, 20.0, 0x1FFF, 0), LINK_SIMULATOR),
+                                            0.0, 20.0, 0x1FFF, 0), LINK_HIL),
         (mavlink.MAVLink_hil_state_quaternion_message(10_000, [1.0, 0.0, 0.0, 0.0], 0.0, 0.0, 0.1, 439364450,
                                                       114654000, 0, 100, -50, 0, 150, 150, 0, 0, -1000), LINK_TRUTH),
     ]
