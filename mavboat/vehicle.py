@@ -73,6 +73,9 @@ _PARAM_GROUPS = (PARAMS, pilot.PARAMS, estimation.PARAMS, mission_runner.PARAMS,
                  line_of_sight.PARAMS, seed.PARAMS, steering.PARAMS, speed.PARAMS, nav_commands.PARAMS,
                  failsafe.PARAMS, fence.PARAMS)
 
+# Rate of guidance, control, parameters and telemetry (ArduPilot Rover's 50 Hz loop). They run at
+# most once per sensor frame, so at SITL's default 50 ms lockstep frame they run at 20 Hz: the
+# seed's PID period, and every command computed is one the simulator applies.
 CONTROL_RATE_HZ = 50.0
 # A magnetometer reading outside these bounds is not the Earth's field (ArduPilot's pre-arm bounds).
 MAG_FIELD_MIN_MG = 185.0
@@ -179,6 +182,7 @@ class Vehicle:
         self.recorders: list[Callable[["Vehicle", float], None]] = []
         self.servo_pwm_us: dict[int, int] = {}
         self._last_control_s: float | None = None
+        self.control_dt_s = 1.0 / CONTROL_RATE_HZ  # time since the last control step, as guidance integrates it
 
         self.modes: dict[int, Mode] = {
             m.number: m for m in (ManualMode(), HoldMode(), LoiterMode(), AutoMode(), RtlMode(), GuidedMode())
@@ -250,7 +254,7 @@ class Vehicle:
 
     def guide(self, leg: Leg) -> Guidance:
         """One guidance step along ``leg`` from the current estimate (kept for telemetry)."""
-        self.guidance = self.navigator.guide(leg, self.nav, 1.0 / CONTROL_RATE_HZ)
+        self.guidance = self.navigator.guide(leg, self.nav, self.control_dt_s)
         return self.guidance
 
     def guided_go_to(self, lat_deg: float, lon_deg: float, speed_m_s: float | None) -> str | None:
@@ -471,22 +475,32 @@ class Vehicle:
 
     # ------------------------------------------------------------------ the loop
     def on_events(self, events) -> None:
-        """Take a batch of sensor events; then answer the backend once (one lockstep frame).
+        """Take one frame of sensor events, run the due tasks once, then answer the backend once.
 
+        Every IMU sample reaches the estimator at its own time. The tasks (guidance, control,
+        telemetry...) run once, at the frame's newest sample: only what is decided then reaches
+        the actuators, as the frame has one answer. A backend that hands over one sample at a
+        time (a live IMU) runs them at every sample, up to their rates.
         What the frame has for the ground stations goes out first, one write per link; the
         answer to the simulator goes last, as it lets simulated time move on.
         """
-        ticked = False
+        sampled = False
         with self.router.batch:
             for event in events:
-                ticked = self.on_event(event) or ticked
-        if ticked:
+                sampled = self.on_event(event) or sampled
+            if sampled:
+                now = self.clock.now_s()
+                self.pilot.set_time(now)
+                self.scheduler.run_due(now)
+        if sampled:
             self.backend.write(self.actuators, self.armed)
 
     def on_event(self, event) -> bool:
-        """Take one sensor event from the backend; an IMU sample is one tick of the loop (True)."""
+        """Take one sensor event from the backend; True for an IMU sample (the clock moved on)."""
         if isinstance(event, ImuSample):
-            self.tick(event)
+            self.clock.advance_to(event.time_s)
+            self.last_imu = event
+            self.estimator.on_imu(event)
             return True
         if isinstance(event, GpsFix):
             self.gps = event
@@ -498,15 +512,6 @@ class Vehicle:
         elif isinstance(event, BatteryState):
             self.battery = event
         return False
-
-    def tick(self, sample: ImuSample) -> None:
-        """One loop iteration at the IMU's time: estimate, run due tasks, write outputs."""
-        self.clock.advance_to(sample.time_s)
-        now = self.clock.now_s()
-        self.last_imu = sample
-        self.pilot.set_time(now)
-        self.estimator.on_imu(sample)
-        self.scheduler.run_due(now)
 
     def _on_mission_change(self, mission_type: MissionType, mission: Mission) -> None:
         if mission_type == MissionType.MISSION:
@@ -522,7 +527,8 @@ class Vehicle:
         self.nav = self.estimator.nav_state(now_s)
 
     def _control_step(self, now_s: float) -> None:
-        dt = now_s - self._last_control_s if self._last_control_s is not None else 1.0 / CONTROL_RATE_HZ
+        dt = self.control_dt_s = (now_s - self._last_control_s if self._last_control_s is not None
+                                  else 1.0 / CONTROL_RATE_HZ)
         self._last_control_s = now_s
         self.guidance = None
         if self.mode.needs_position and not self.position_ok:

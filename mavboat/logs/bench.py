@@ -7,7 +7,8 @@ on its state as it is at the end:
 2. one row appended to the state log, block writes included (amortised over the rows);
 3. one call of the whole recorder hook, row included;
 4. one message into the tlog (buffer, timestamp, block writes amortised);
-and the size of a row, in bytes and MB per hour at the 50 Hz control rate.
+and the size of a row, in bytes and MB per hour at the control rate of the default lockstep frame
+(one row per frame: 20 Hz) and at the full 50 Hz (20 ms frames, or a live IMU).
 """
 
 from __future__ import annotations
@@ -90,8 +91,13 @@ def main(argv: list[str] | None = None) -> int:
             print(f"  {label:<52} {_per_call_us(action, args.rows):6.2f} us")
         recorder.close()
     row_bytes = row_dtype(STATE_COLUMNS).itemsize + 12 / 50  # a 12-byte block header every 50 rows
+    from sitl.hil import DEFAULT_FRAME_STEPS
+    from sitl.simulation import DT_S
+
+    default_rate_hz = min(CONTROL_RATE_HZ, 1.0 / (DEFAULT_FRAME_STEPS * DT_S))
     print(f"  state row: {len(STATE_COLUMNS)} columns, {row_bytes:.0f} bytes, "
-          f"{row_bytes * CONTROL_RATE_HZ * 3600 / 1e6:.0f} MB per hour at {CONTROL_RATE_HZ:.0f} Hz")
+          f"{row_bytes * default_rate_hz * 3600 / 1e6:.0f} MB per hour at {default_rate_hz:.0f} Hz "
+          f"(default lockstep frame), {row_bytes * CONTROL_RATE_HZ * 3600 / 1e6:.0f} at {CONTROL_RATE_HZ:.0f} Hz")
     return 0
 
 

@@ -1,9 +1,9 @@
 """The state log: fixed-width binary rows in framed blocks, with the schema in the file.
 
-Why this format: the loop writes 50 rows a second and must spend microseconds on each,
+Why this format: the loop writes up to 50 rows a second and must spend microseconds on each,
 so rows are packed as float64 into a buffer and written once a block is full, converted in one numpy
 call to a packed structured dtype (float64 where precision needs it, float32 and small
-integers elsewhere: about 280 bytes a row, 50 MB an hour). Reading needs numpy alone:
+integers elsewhere: about 280 bytes a row, 50 MB an hour at 50 Hz). Reading needs numpy alone:
 one ``np.frombuffer`` per block gives named columns. CSV would be five times larger and
 slow to write; ``.npy``/``.npz`` cannot be appended to safely; HDF5 and Parquet add a
 dependency; DataFlash needs its own FMT machinery (research B3: not for now).
@@ -113,7 +113,8 @@ class StateLogWriter:
     meta : dict
         Run metadata kept in every segment's header.
     block_rows : int
-        Rows per block (50 = one second at the control rate): the most a crash can lose.
+        Rows per block (50: 2.5 s at the default lockstep frame's 20 Hz, 1 s at 50 Hz): the most
+        a crash can lose.
     max_segment_bytes, max_total_bytes : int
         Rotation and size bound (``SegmentedFile``).
     """
