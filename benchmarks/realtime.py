@@ -5,17 +5,28 @@ Three figures in one run, on this machine as it is:
 2. the closed loop (``mavboat sitl --speedup 0``: simulator, HIL link, vehicle, telemetry),
    as a real-time factor and as a ratio to the baseline;
 3. the vehicle's share of one core at real-time pace (``--speedup 1``), beside the share of an
-   idle Python loop woken at the same rate (the baseline: the cost of waking alone).
+   idle Python loop woken at the same rate (the baseline: the cost of waking alone), twice:
+   with the core free to enter its idle state between frames, as the machine runs by default,
+   and with the core held out of it (a PM QoS request of 0 us on /dev/cpu_dma_latency, where
+   this process may write it), the two runs alternating.
 Simulated time is read from the vehicle's telemetry; CPU time from /proc (the scheduler's
 nanosecond count, not 10 ms ticks).
+
+Why both: on a virtual machine, a core that halts hands its physical CPU back to the host;
+whatever the guest charges to the first task to run after the wake-up includes that resume
+(caches and TLB refilled after other work, and now and then a stall of milliseconds). The
+held figure is the vehicle's own work and an ordinary wake-up; the gap between the two is
+what this machine's idle state costs, paid by any process woken twenty times a second.
 """
 
 from __future__ import annotations
 
 import argparse
+import contextlib
 import os
 import statistics
 import socket
+import struct
 import subprocess
 import sys
 import tempfile
@@ -64,6 +75,28 @@ def wake_baseline(period_s: float, wall_s: float, core: int | None) -> float:
         return (_cpu_s(proc.pid) - cpu0) / (time.monotonic() - wall0)
     finally:
         proc.wait(wall_s + 10.0)
+
+
+@contextlib.contextmanager
+def cpu_held_awake(enabled: bool):
+    """Keep the cores out of their idle states while the block runs (Linux PM QoS, 0 us latency).
+
+    Yields None when the request holds, else why it could not be made (no such device, or no
+    permission: it needs root). Closing the file ends the request; nothing outlives the block.
+    """
+    if not enabled:
+        yield None
+        return
+    try:
+        fd = os.open("/dev/cpu_dma_latency", os.O_WRONLY)
+    except OSError as exc:
+        yield f"/dev/cpu_dma_latency: {exc.strerror}"
+        return
+    try:
+        os.write(fd, struct.pack("i", 0))
+        yield None
+    finally:
+        os.close(fd)
 
 
 def _children(pid: int) -> list[int]:
@@ -177,6 +210,8 @@ def main(argv: list[str] | None = None) -> int:
                         help="lockstep frame lengths to run (mavboat sitl --lockstep-ms)")
     parser.add_argument("--core", type=int, default=0,
                         help="pin simulator and vehicle to this one core (-1: let the system spread them)")
+    parser.add_argument("--held", action=argparse.BooleanOptionalAction, default=True,
+                        help="also measure real-time pace with the cores held out of idle (needs root)")
     args = parser.parse_args(argv)
     core = None if args.core < 0 else args.core
     others = os.sched_getaffinity(0) - {core}
@@ -194,14 +229,30 @@ def main(argv: list[str] | None = None) -> int:
               f"{args.seconds:.0f} s, range {min(rtf):.1f}-{max(rtf):.1f}); {middle['rtf'] / physics_rtf:.3f} of the "
               f"baseline; CPU per simulated second: vehicle {middle['vehicle_cpu'] / middle['rtf'] * 1e3:5.2f} ms, "
               f"simulator {middle['sitl_cpu'] / middle['rtf'] * 1e3:5.2f} ms")
-        floor = statistics.median(wake_baseline(lockstep_ms * 1e-3, args.real_seconds, core)
-                                  for _ in range(args.repeat))
-        middle, share = _median_run([closed_loop(1.0, args.real_seconds, core, lockstep_ms)
-                                     for _ in range(args.repeat)], "vehicle_cpu")
-        print(f"{label}, --speedup 1 : {middle['rtf']:7.3f}x real time; CPU: vehicle {middle['vehicle_cpu'] * 100:5.2f} % "
-              f"of a core (median of {args.repeat} runs of {args.real_seconds:.0f} s, range "
-              f"{min(share) * 100:.2f}-{max(share) * 100:.2f}), simulator {middle['sitl_cpu'] * 100:5.2f} %; "
-              f"an idle Python loop woken every {lockstep_ms} ms (baseline): {floor * 100:.2f} %")
+        modes = (False, True) if args.held else (False,)
+        results: dict[bool, tuple[list[float], list[dict[str, float]]]] = {held: ([], []) for held in modes}
+        refusals: dict[bool, str] = {}
+        for _ in range(args.repeat):
+            for held in modes:  # alternately, so that both see the machine as it was
+                with cpu_held_awake(held) as refused:
+                    if refused:
+                        refusals[held] = refused
+                        continue
+                    floors, runs = results[held]
+                    floors.append(wake_baseline(lockstep_ms * 1e-3, args.real_seconds, core))
+                    runs.append(closed_loop(1.0, args.real_seconds, core, lockstep_ms))
+        for held in modes:
+            idle = "core held out of idle" if held else "idle states allowed"
+            if held in refusals:
+                print(f"{label}, --speedup 1, {idle}: not measured ({refusals[held]})")
+                continue
+            floors, runs = results[held]
+            middle, share = _median_run(runs, "vehicle_cpu")
+            print(f"{label}, --speedup 1, {idle}: {middle['rtf']:5.3f}x real time; CPU: vehicle "
+                  f"{middle['vehicle_cpu'] * 100:5.2f} % of a core (median of {len(runs)} runs of "
+                  f"{args.real_seconds:.0f} s, range {min(share) * 100:.2f}-{max(share) * 100:.2f}), simulator "
+                  f"{middle['sitl_cpu'] * 100:5.2f} %; an idle Python loop woken every {lockstep_ms} ms "
+                  f"(baseline): {statistics.median(floors) * 100:.2f} %")
     return 0
 
 
