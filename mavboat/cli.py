@@ -10,11 +10,27 @@ from __future__ import annotations
 import argparse
 import logging
 import math
+import re
 import sys
 from pathlib import Path
 
 from mavboat import __version__
 from mavboat.launcher import DEFAULT_LOCKSTEP_MS, DEFAULT_OUTPUTS, LaunchError, SitlOptions, run_sitl
+
+NEGATIVE_VALUE = re.compile(r"-\.?\d")
+"""A token that starts like a negative number (``-33.79,151.0,0,0``): a value, never an option."""
+
+
+def attach_negative_values(argv: list[str]) -> list[str]:
+    """``--opt -33.79,...`` as ``--opt=-33.79,...``: argparse would read the value as an option."""
+    joined: list[str] = []
+    for token in argv:
+        if NEGATIVE_VALUE.match(token) and joined and joined[-1].startswith("--") and "=" not in joined[-1]:
+            joined[-1] = f"{joined[-1]}={token}"
+        else:
+            joined.append(token)
+    return joined
+
 
 class UsageError(Exception):
     """A bad option; the message is what the user sees."""
@@ -183,7 +199,7 @@ def run_params(args: argparse.Namespace) -> int:
 def main(argv: list[str] | None = None) -> int:
     """Entry point of the ``mavboat`` script; returns the exit status."""
     try:
-        args = build_parser().parse_args(argv)
+        args = build_parser().parse_args(attach_negative_values(sys.argv[1:] if argv is None else argv))
         logging.basicConfig(level=args.log_level, format="%(levelname)s %(name)s: %(message)s", stream=sys.stderr)
         if args.command == "sitl":
             return run_sitl(sitl_options(args))

@@ -69,22 +69,25 @@ def _die_with_parent() -> None:
 
 
 def sitl_command(options: SitlOptions, hil_port: int, recording: SitlRecording | None = None) -> list[str]:
-    """The simulator's command line; with ``recording``, the simulator writes its log into the run folder."""
-    cmd = [sys.executable, "-m", "sitl", "--connect", f"udpout:127.0.0.1:{hil_port}",
-           "--speedup", repr(options.speedup), "--sysid", str(options.sysid)]
+    """The simulator's command line; with ``recording``, the simulator writes its log into the run folder.
+
+    Every value is attached to its option (``--home=-33.8,...``), so that none can be read as an option.
+    """
+    values: dict[str, str] = {"connect": f"udpout:127.0.0.1:{hil_port}", "speedup": repr(options.speedup),
+                              "sysid": str(options.sysid)}
     if recording is not None:
-        cmd += ["--log", str(recording.simulator_log_path), "--log-epoch", repr(recording.anchor_unix_s),
-                "--log-max-mb", repr(recording.simulator_log_max_bytes / (1024 * 1024))]
+        values |= {"log": str(recording.simulator_log_path), "log-epoch": repr(recording.anchor_unix_s),
+                   "log-max-mb": repr(recording.simulator_log_max_bytes / (1024 * 1024))}
     if options.home is not None:
-        cmd += ["--home", ",".join(repr(v) for v in options.home)]
+        values["home"] = ",".join(repr(v) for v in options.home)
     if options.scenario is not None:
-        cmd += ["--scenario", str(options.scenario)]
+        values["scenario"] = str(options.scenario)
     if options.truth:
-        cmd += ["--truth", options.truth]
+        values["truth"] = options.truth
     if options.seed is not None:
-        cmd += ["--seed", str(options.seed)]
-    cmd += ["--frame-steps", str(options.frame_steps)]
-    return cmd
+        values["seed"] = str(options.seed)
+    values["frame-steps"] = str(options.frame_steps)
+    return [sys.executable, "-m", "sitl"] + [f"--{name}={value}" for name, value in values.items()]
 
 
 def open_endpoints(urls: tuple[str, ...], sysid: int) -> list[Endpoint]:

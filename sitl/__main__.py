@@ -29,6 +29,18 @@ class _OneLineParser(argparse.ArgumentParser):
         self.exit(2, f"{self.prog}: error: {message}\n")
 
 
+def _values_attached(argv: list[str]) -> list[str]:
+    """``--home -33.8,151,0,0`` read as ``--home=-33.8,151,0,0`` (argparse takes ``-3...`` for an option)."""
+    out: list[str] = []
+    for token in argv:
+        starts_negative = len(token) > 1 and token[0] == "-" and (token[1].isdigit() or token[1] == ".")
+        if starts_negative and out and out[-1].startswith("--") and "=" not in out[-1]:
+            out[-1] += "=" + token
+        else:
+            out.append(token)
+    return out
+
+
 def _parser() -> argparse.ArgumentParser:
     parser = _OneLineParser(prog="sitl", description="mavboat physics process (PX4 HIL MAVLink, lockstep).")
     parser.add_argument("--connect", required=True, metavar="URL",
@@ -78,7 +90,7 @@ def _stop(signum: int, frame: FrameType | None) -> None:
 
 def main(argv: list[str] | None = None) -> int:
     """Parse arguments, open the links and run until stopped; returns the exit status."""
-    args = _parser().parse_args(argv)
+    args = _parser().parse_args(_values_attached(sys.argv[1:] if argv is None else argv))
     if not (math.isfinite(args.speedup) and args.speedup >= 0.0):
         _fail(f"--speedup must be a finite number >= 0, got {args.speedup}")
     if args.seed is not None and args.seed < 0:

@@ -11,4 +11,4 @@ def test_the_default_lockstep_frame_is_the_simulators():
     options = sitl_options(build_parser().parse_args(["sitl"]))
     assert options.frame_steps == DEFAULT_FRAME_STEPS
     command = sitl_command(options, 14560)
-    assert command[command.index("--frame-steps") + 1] == str(DEFAULT_FRAME_STEPS)
+    assert f"--frame-steps={DEFAULT_FRAME_STEPS}" in command
