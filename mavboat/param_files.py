@@ -12,7 +12,7 @@ import sys
 from pathlib import Path
 
 from mavboat.params import ParamStore, ensure_dir, format_parm, format_qgc, parse_param_text
-from mavboat.vehicle import declared_params
+from mavboat.parameters import declared_params
 from mission.store import atomic_write_bytes
 
 

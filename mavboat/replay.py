@@ -108,7 +108,7 @@ def gps_from_raw(msg, time_s: float) -> GpsFix:
 
 
 def _parameters(overrides: dict[str, float], logged: dict[str, float], problems: list[str]) -> ParamRegistry:
-    from mavboat.vehicle import declared_params
+    from mavboat.parameters import declared_params
 
     params = declared_params()
     known = {name: value for name, value in logged.items() if name in params}

@@ -40,7 +40,8 @@ from mavboat.navigation.base import Guidance, Navigator
 from mavboat.navigation.station import DRIFT
 from mavboat.navigation.line_of_sight import LineOfSightNavigator
 from mavboat.navigation.seed import SeedNavigator
-from mavboat.params import ParamRegistry, ParamSpec, ParamStore, ParamType, ensure_dir
+from mavboat.parameters import declared_params
+from mavboat.params import ParamStore, ensure_dir
 from mavboat.pilot import PilotInput
 from mavboat.scheduler import Scheduler
 from mavboat.services.commands import ACCEPTED, CommandRequest, CommandResult, CommandService
@@ -59,19 +60,6 @@ from mission.legs import Leg
 from mission.store import MissionStore, atomic_write_bytes
 
 logger = logging.getLogger(__name__)
-
-PARAMS = (
-    ParamSpec("SYSID_MYGCS", ParamType.INT16, 0, 0, 255, "",
-              "System id of the ground station whose heartbeats keep the link alive; 0 = any ground station"),
-    ParamSpec("INITIAL_MODE", ParamType.INT8, 0, 0, 15, "", "Mode at start (Rover numbers: 0 MANUAL, 4 HOLD)"),
-    ParamSpec("ARMING_CHECK", ParamType.INT8, 1, 0, 1, "", "1: refuse to arm when a pre-arm check fails"),
-    ParamSpec("NAV_TYPE", ParamType.INT8, 0, 0, 1, "",
-              "Navigation and control: 0 = line-of-sight + PID (default), 1 = the seed thesis' baseline"),
-)
-
-_PARAM_GROUPS = (PARAMS, pilot.PARAMS, estimation.PARAMS, mission_runner.PARAMS, station.PARAMS,
-                 line_of_sight.PARAMS, seed.PARAMS, steering.PARAMS, speed.PARAMS, nav_commands.PARAMS,
-                 failsafe.PARAMS, fence.PARAMS)
 
 # Rate of guidance, control, parameters and telemetry (ArduPilot Rover's 50 Hz loop). They run at
 # most once per sensor frame, so at SITL's default 50 ms lockstep frame they run at 20 Hz: the
@@ -92,14 +80,6 @@ def _clamp(value: float, low: float) -> float:
     if not math.isfinite(value):
         return 0.0
     return max(low, min(1.0, value))
-
-
-def declared_params() -> ParamRegistry:
-    """A registry holding every parameter of the vehicle at its default."""
-    registry = ParamRegistry()
-    for module_params in _PARAM_GROUPS:
-        registry.declare_all(module_params)
-    return registry
 
 
 @dataclass(frozen=True)

@@ -18,7 +18,7 @@ from mission.files import load_mission_file
 from mission.items import MissionType
 from mission.store import MissionStore, atomic_write_bytes
 from mavboat.params import ParamStore
-from mavboat.vehicle import declared_params
+from mavboat.parameters import declared_params
 from tests.mavboat.test_mission_sail import EXAMPLE
 
 SETS = (

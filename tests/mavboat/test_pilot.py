@@ -4,7 +4,7 @@ from mavboat.link.router import Router
 from mavboat.mavlink import mavlink
 from mavboat.pilot import NEUTRAL, PilotInput
 from mavboat.state import RcInput
-from mavboat.vehicle import declared_params
+from mavboat.parameters import declared_params
 
 
 def _pilot() -> PilotInput:
