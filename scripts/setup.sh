@@ -1,5 +1,7 @@
-# Sourced by the other scripts: makes ./.venv and installs mavboat with its dev extra into it.
-# Re-installs only when pyproject.toml changed since the last install.
+# Sourced by the other scripts with the extras they need (`source setup.sh plot dev`): makes
+# ./.venv and installs mavboat with those extras into it. Installs only when pyproject.toml
+# changed since the last install or an extra is asked for that is not there yet; an install
+# under an unchanged pyproject.toml keeps the extras installed before.
 set -euo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 python="${PYTHON:-python3}"
@@ -11,11 +13,25 @@ venv="$root/.venv"
 if [ ! -x "$venv/bin/python" ]; then
     "$python" -m venv "$venv"
 fi
-stamp="$venv/.mavboat-installed"
-want="$(sha256sum "$root/pyproject.toml" | cut -d' ' -f1)"
-if [ ! -f "$stamp" ] || [ "$(cat "$stamp")" != "$want" ]; then
-    echo "setting up $venv (first run installs the dependencies) ..." >&2
+stamp="$venv/.mavboat-installed"  # one line: the hash of pyproject.toml, then the extras installed
+hash="$(sha256sum "$root/pyproject.toml" | cut -d' ' -f1)"
+extras=""  # the extras installed under this pyproject.toml, each with a space either side; "" when none is
+if [ -f "$stamp" ] && read -r stamp_hash stamp_extras < "$stamp" && [ "$stamp_hash" = "$hash" ]; then
+    extras=" ${stamp_extras} "
+fi
+install=false
+[ -n "$extras" ] || { install=true; extras=" "; }
+for extra in "$@"; do
+    case "$extras" in
+        *" $extra "*) ;;
+        *) extras="$extras$extra "; install=true ;;
+    esac
+done
+if "$install"; then
+    wanted="$(echo $extras)"  # "plot dev"
+    spec="${wanted:+[${wanted// /,}]}"  # "[plot,dev]"
+    echo "setting up $venv: installing mavboat$spec (under a minute on a first run) ..." >&2
     "$venv/bin/python" -m pip install --quiet --upgrade pip >&2
-    "$venv/bin/python" -m pip install --quiet -e "$root[dev]" >&2
-    echo "$want" > "$stamp"
+    "$venv/bin/python" -m pip install --quiet -e "$root$spec" >&2
+    echo "$hash $wanted" > "$stamp"
 fi
