@@ -15,6 +15,7 @@ from tests.estimators.synthetic_attitude import (
     wrapped_difference_rad,
 )
 
+from estimators.angle_bias_kalman import AngleBiasKalman
 from estimators.base import AttitudeEstimator
 from estimators.magnetometer import TESLA_PER_HMC5883L_COUNT, MagCalibration, fit_ellipsoid
 from estimators.seed_attitude import SeedAttitudeConfig, SeedAttitudeEstimator
@@ -368,12 +369,10 @@ def test_estimate_arrays_keep_their_values_through_later_updates() -> None:
         np.testing.assert_array_equal(estimate.angle_variances_rad2, variances)
 
 
-def test_the_settled_cycle_in_one_go_is_bit_for_bit_the_filters_own_predict_and_update() -> None:
+def test_the_settled_cycle_in_one_go_is_bit_for_bit_the_filters_own_predict_and_update(monkeypatch) -> None:
     rng = np.random.default_rng(11)
-    fused, reference = SeedAttitudeEstimator(), SeedAttitudeEstimator()
-    reference._kalman.settled_step = lambda dt_s: None  # always the filter's own predict and update
     field_t = np.array([2.2e-5, 1.0e-6, 4.0e-5])
-    fused_steps = 0
+    samples = []
     for step in range(8000):
         heel = 0.2 * math.sin(step * 0.003)
         accel = (float(rng.normal(0.0, 0.2)), float(-9.81 * math.sin(heel) + rng.normal(0.0, 0.2)),
@@ -386,8 +385,16 @@ def test_the_settled_cycle_in_one_go_is_bit_for_bit_the_filters_own_predict_and_
         elif 3000 <= step < 3030:
             mag = None  # a compass outage longer than the hold limit: heading on the gyro alone
         dt_s = 0.0100004 if step in (2500, 6500) else 0.01  # timestamp jitter now and then
+        samples.append((accel, gyro, mag, dt_s))
+    with monkeypatch.context() as patch:
+        # the reference never takes the settled cycle: always the filter's own predict and update
+        patch.setattr(AngleBiasKalman, "settled_step", lambda self, dt_s: None)
+        reference = SeedAttitudeEstimator()
+        expected = [tuple(reference.update(accel, gyro, mag, dt_s, 0.05)) for accel, gyro, mag, dt_s in samples]
+    fused = SeedAttitudeEstimator()
+    fused_steps = 0
+    for step, (accel, gyro, mag, dt_s) in enumerate(samples):
         fused_steps += fused._kalman.settled_step(dt_s) is not None
         got = fused.update(accel, gyro, mag, dt_s, 0.05)
-        expected = reference.update(accel, gyro, mag, dt_s, 0.05)
-        assert tuple(got) == tuple(expected), step
+        assert tuple(got) == expected[step], step
     assert fused_steps > 4000  # settled (after ~1150 steps, and again after the outage): the fused cycle ran

@@ -1,6 +1,7 @@
 """The tlog: written as pymavlink reads it, read back by mavboat up to where it breaks."""
 
 import logging
+import os
 import struct
 
 import pytest
@@ -112,18 +113,12 @@ def test_the_signing_key_never_reaches_the_log(tmp_path):
     assert bytes(secret) not in path.read_bytes()
 
 
+@pytest.mark.skipif(not os.path.exists("/dev/full"), reason="needs /dev/full (a device that is always full)")
 def test_a_write_error_stops_the_log_without_stopping_the_caller(tmp_path, caplog):
+    # The first segment is /dev/full: every write to it fails with ENOSPC, as on a full card.
+    (tmp_path / "telemetry-001.tlog").symlink_to("/dev/full")
     files = SegmentedFile(tmp_path, "telemetry", ".tlog")
     writer = TlogWriter(files, lambda: ANCHOR_UNIX_S, flush_bytes=1)
-
-    class FullDisk:
-        def write(self, data):
-            raise OSError(28, "No space left on device")
-
-        def close(self):
-            pass
-
-    files._file = FullDisk()
     with caplog.at_level(logging.ERROR):
         writer.record(messages()[0][0], LINK_SENT)
         writer.record(messages()[1][0], LINK_SENT)

@@ -179,7 +179,10 @@ def test_payloads_framed_per_link_are_pymavlinks_frames_for_every_message_of_the
     rng = random.Random(11)
     payloads = MessagePayloads(1, 1)
     links = [(FrameEncoder(1, 1), mavlink.MAVLink(None, 1, 1)) for _ in range(2)]
-    links[1][1].seq = links[1][0]._seq = 200  # the two links number their frames apart
+    # the two links number their frames apart: the second has sent 200 frames already
+    links[1][1].seq = 200
+    for _ in range(200):
+        links[1][0].frame(0, b"\x32", b"\0")
     checked = 0
     for cls in sorted(mavlink.mavlink_map.values(), key=lambda c: c.id):
         for _ in range(3):

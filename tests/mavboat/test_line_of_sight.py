@@ -1,0 +1,222 @@
+"""The line-of-sight navigator against answers worked from its law.
+
+With the path angle pi_p of origin -> target, the cross-track error y (positive to
+starboard of the path), the look-ahead Delta (NAV_LOS_DIST) and the integral gain kappa
+(NAV_LOS_KI), the navigator commands
+
+    psi_d = pi_p - atan((y + kappa * y_int) / Delta),
+    y_int <- y_int + dt * Delta * y / (Delta^2 + (y + kappa * y_int)^2), |y_int| <= NAV_LOS_IMAX,
+
+so with kappa = 0 it aims at the point Delta ahead of the boat's projection on the leg.
+Boat positions are placed in a local north/east frame at the leg's origin, so the
+navigator's own frame sees them exactly where the test put them.
+"""
+
+import math
+
+import pytest
+
+from mission.geodesy import GeoPoint, LocalFrame, bearing_rad, distance_m
+from mission.legs import Leg
+from mavboat.mavlink import mavlink
+from mavboat.navigation.line_of_sight import LineOfSightNavigator
+from mavboat.parameters import declared_params
+from mavboat.state import NavState
+
+LAKE = GeoPoint(43.936445, 11.465400)  # the seed's Home on Lake Vicchio
+SPEED_M_S = 1.5
+
+
+def leg_from(origin: GeoPoint, north_m: float, east_m: float, *, seq: int = 1, hold_time_s: float = 0.0,
+             radius_m: float = 2.0, speed_m_s: float = SPEED_M_S) -> Leg:
+    """A leg from ``origin`` to the point ``north_m``, ``east_m`` from it."""
+    target = LocalFrame(origin.lat_deg, origin.lon_deg).to_latlon(north_m, east_m)
+    return Leg(seq=seq, command=mavlink.MAV_CMD_NAV_WAYPOINT, origin=origin, target=target,
+               acceptance_radius_m=radius_m, hold_time_s=hold_time_s, speed_m_s=speed_m_s)
+
+
+def boat_at(leg: Leg, north_m: float, east_m: float, yaw_rad: float = 0.0) -> NavState:
+    """The boat ``north_m``, ``east_m`` from the leg's origin."""
+    point = LocalFrame(leg.origin.lat_deg, leg.origin.lon_deg).to_latlon(north_m, east_m)
+    return NavState(0.0, point.lat_deg, point.lon_deg, 0.0, (0.0, 0.0, 0.0), 0.0, 0.0, yaw_rad,
+                    (0.0, 0.0, 0.0), True, True)
+
+
+def navigator(**values) -> LineOfSightNavigator:
+    params = declared_params()
+    for name, value in values.items():
+        params.set(name, value)
+    return LineOfSightNavigator(params)
+
+
+def test_on_the_line_the_boat_is_steered_along_the_path():
+    """On a north-east leg with no cross-track error psi_d = pi_p = 45 deg."""
+    leg = leg_from(LAKE, 100.0, 100.0)
+    guidance = navigator().guide(leg, boat_at(leg, 30.0, 30.0), 0.1)
+    assert guidance.cross_track_m == pytest.approx(0.0, abs=1e-9)
+    assert guidance.heading_rad == pytest.approx(math.pi / 4, abs=1e-9)
+
+
+def test_a_boat_to_starboard_of_the_line_has_a_positive_cross_track_error_and_turns_to_port():
+    """Northbound leg, boat 3 m east (starboard): y = +3, and with y_int = 0 at dt = 0,
+    psi_d = 0 - atan(3 / 3) = -45 deg: it turns towards the line, to port."""
+    leg = leg_from(LAKE, 100.0, 0.0)
+    guidance = navigator().guide(leg, boat_at(leg, 20.0, 3.0), 0.0)
+    assert guidance.cross_track_m == pytest.approx(3.0, abs=1e-6)
+    assert guidance.heading_rad == pytest.approx(-math.pi / 4, abs=1e-6)
+
+
+def test_a_boat_to_port_of_the_line_has_a_negative_cross_track_error_and_turns_to_starboard():
+    """Eastbound leg (pi_p = 90 deg), boat 1.5 m north of it (port): y = -1.5,
+    psi_d = 90 deg - atan(-1.5 / 3) = 90 + 26.565 deg = 116.565 deg, a turn towards the south."""
+    leg = leg_from(LAKE, 0.0, 100.0)
+    guidance = navigator().guide(leg, boat_at(leg, 1.5, 40.0), 0.0)
+    assert guidance.cross_track_m == pytest.approx(-1.5, abs=1e-6)
+    assert guidance.heading_rad == pytest.approx(math.pi / 2 + math.atan(0.5), abs=1e-6)
+
+
+def test_with_no_integral_the_heading_points_at_the_look_ahead_point_on_the_leg():
+    """kappa = 0: the heading is the bearing from the boat to the point Delta = 3 m ahead of
+    its projection on the leg (checked against the geodesic bearing, an independent formula)."""
+    leg = leg_from(LAKE, 0.0, 100.0)  # eastbound
+    nav = boat_at(leg, -4.0, 25.0)  # 4 m south, to starboard
+    guidance = navigator(NAV_LOS_KI=0.0).guide(leg, nav, 0.1)
+    look_ahead = LocalFrame(LAKE.lat_deg, LAKE.lon_deg).to_latlon(0.0, 28.0)
+    expected = bearing_rad(GeoPoint(nav.lat_deg, nav.lon_deg), look_ahead)
+    assert guidance.heading_rad == pytest.approx(expected, abs=1e-4)
+    assert guidance.heading_rad == pytest.approx(math.pi / 2 - math.atan(4.0 / 3.0), abs=1e-6)  # y = +4
+
+
+def test_a_steady_cross_track_error_integrates_and_turns_the_boat_further_toward_the_line():
+    """Northbound, y = 1 m held, Delta = 3, kappa = 0.05, dt = 1 s.
+    Step 1: y_int = 3 * 1 / (9 + 1) = 0.3, psi_d = -atan((1 + 0.05 * 0.3) / 3) = -atan(1.015 / 3).
+    Step 2: y_int = 0.3 + 3 / (9 + 1.015^2) = 0.3 + 0.299095..., psi_d = -atan((1 + 0.05 y_int) / 3)."""
+    leg = leg_from(LAKE, 100.0, 0.0)
+    nav = navigator()
+    kappa = 0.05
+    first = nav.guide(leg, boat_at(leg, 10.0, 1.0), 1.0)
+    assert first.heading_rad == pytest.approx(-math.atan(1.015 / 3.0), abs=1e-6)
+    second = nav.guide(leg, boat_at(leg, 10.0, 1.0), 1.0)
+    y_int = 0.3 + 3.0 / (9.0 + 1.015**2)
+    assert second.heading_rad == pytest.approx(-math.atan((1.0 + kappa * y_int) / 3.0), abs=1e-6)
+    assert second.heading_rad < first.heading_rad < -math.atan(1.0 / 3.0)
+
+
+def test_the_cross_track_integral_is_limited_by_nav_los_imax():
+    """Held long enough, y_int stops at NAV_LOS_IMAX = 5 m: psi_d = -atan((1 + 0.05 * 5) / 3)."""
+    leg = leg_from(LAKE, 100.0, 0.0)
+    nav = navigator()
+    for _ in range(200):
+        guidance = nav.guide(leg, boat_at(leg, 10.0, 1.0), 1.0)
+    assert guidance.heading_rad == pytest.approx(-math.atan(1.25 / 3.0), abs=1e-6)
+
+
+def test_reset_and_a_new_leg_both_forget_the_integral():
+    """After reset (or on a new leg) the first step with dt = 0 is the pure LOS answer -atan(1 / 3)."""
+    leg = leg_from(LAKE, 100.0, 0.0)
+    nav = navigator()
+    for _ in range(20):
+        nav.guide(leg, boat_at(leg, 10.0, 1.0), 1.0)
+    nav.reset()
+    assert nav.guide(leg, boat_at(leg, 10.0, 1.0), 0.0).heading_rad == pytest.approx(-math.atan(1.0 / 3.0), abs=1e-6)
+    for _ in range(20):
+        nav.guide(leg, boat_at(leg, 10.0, 1.0), 1.0)
+    next_leg = leg_from(LAKE, 100.0, 0.0, seq=2)
+    assert nav.guide(next_leg, boat_at(next_leg, 10.0, 1.0), 0.0).heading_rad == pytest.approx(
+        -math.atan(1.0 / 3.0), abs=1e-6)
+
+
+def test_distance_and_bearing_to_the_target_are_reported():
+    """Boat at the origin of a leg 30 m north, 40 m east: distance 50 m, bearing atan2(40, 30)."""
+    leg = leg_from(LAKE, 30.0, 40.0)
+    guidance = navigator().guide(leg, boat_at(leg, 0.0, 0.0), 0.1)
+    assert guidance.distance_m == pytest.approx(50.0, abs=1e-6)
+    assert guidance.bearing_rad == pytest.approx(math.atan2(40.0, 30.0), abs=1e-9)
+
+
+def test_a_leg_of_zero_length_steers_straight_at_the_target():
+    """Origin == target: no path angle, so the heading is the bearing to the target (due west here)."""
+    leg = leg_from(LAKE, 0.0, 0.0)
+    guidance = navigator().guide(leg, boat_at(leg, 0.0, 5.0), 0.1)
+    assert guidance.heading_rad == pytest.approx(-math.pi / 2, abs=1e-9)
+    assert guidance.cross_track_m == 0.0 and guidance.distance_m == pytest.approx(5.0, abs=1e-6)
+
+
+def test_without_a_hold_the_speed_is_the_legs_all_the_way_to_the_point():
+    leg = leg_from(LAKE, 100.0, 0.0, hold_time_s=0.0)
+    assert navigator().guide(leg, boat_at(leg, 99.0, 0.0), 0.1).speed_m_s == SPEED_M_S
+
+
+def test_before_a_hold_the_speed_ramps_down_over_nav_slow_dist_to_a_floor_of_thirty_percent():
+    """speed = max(0.3 v, min(v, v * d / NAV_SLOW_DIST)), NAV_SLOW_DIST = 4 m, v = 1.5 m/s:
+    d = 10 m -> 1.5; d = 2 m -> 0.75; d = 0.5 m -> max(0.45, 0.1875) = 0.45."""
+    leg = leg_from(LAKE, 100.0, 0.0, hold_time_s=5.0)
+    nav = navigator()
+    assert nav.guide(leg, boat_at(leg, 90.0, 0.0), 0.1).speed_m_s == pytest.approx(1.5)
+    assert nav.guide(leg, boat_at(leg, 98.0, 0.0), 0.1).speed_m_s == pytest.approx(0.75, abs=1e-6)
+    assert nav.guide(leg, boat_at(leg, 99.5, 0.0), 0.1).speed_m_s == pytest.approx(0.45, abs=1e-6)
+
+
+def test_arrival_within_the_acceptance_radius():
+    leg = leg_from(LAKE, 100.0, 0.0, radius_m=2.0)
+    nav = navigator()
+    assert nav.reached(leg, position_of(leg, 98.5, 0.5))  # 1.58 m from the target
+    assert not nav.reached(leg, position_of(leg, 97.0, 0.0))  # 3 m short, before the line
+
+
+def test_arrival_past_the_finish_line_even_far_off_the_leg():
+    """The finish line passes through the target perpendicular to the leg: a boat pushed 20 m
+    off to the side but 0.1 m past it has arrived; one 0.1 m before it has not."""
+    leg = leg_from(LAKE, 100.0, 0.0, radius_m=2.0)
+    nav = navigator()
+    assert nav.reached(leg, position_of(leg, 100.1, 20.0))
+    assert not nav.reached(leg, position_of(leg, 99.9, 20.0))
+
+
+def position_of(leg: Leg, north_m: float, east_m: float) -> GeoPoint:
+    return LocalFrame(leg.origin.lat_deg, leg.origin.lon_deg).to_latlon(north_m, east_m)
+
+
+ANTIMERIDIAN_FIJI = GeoPoint(-16.8, 179.9995)  # Taveuni, Fiji: south of the equator, on the 180th meridian
+
+
+def test_an_eastbound_leg_across_the_antimeridian_is_due_east_and_short():
+    """From 179.9995 E to 179.9995 W is 0.001 deg of longitude east (about 106.6 m at 16.8 S),
+    not 359.999 deg west; a boat on the line half-way is steered due east."""
+    target = GeoPoint(-16.8, -179.9995)
+    leg = Leg(seq=1, command=mavlink.MAV_CMD_NAV_WAYPOINT, origin=ANTIMERIDIAN_FIJI, target=target,
+              acceptance_radius_m=2.0, hold_time_s=0.0, speed_m_s=SPEED_M_S)
+    nav = navigator()
+    start = nav.guide(leg, boat_at(leg, 0.0, 0.0), 0.1)
+    assert start.distance_m == pytest.approx(distance_m(ANTIMERIDIAN_FIJI, target), abs=1e-3)
+    assert 100.0 < start.distance_m < 110.0
+    assert start.heading_rad == pytest.approx(math.pi / 2, abs=1e-9)
+    half_way = nav.guide(leg, boat_at(leg, 0.0, start.distance_m / 2), 0.1)
+    assert half_way.heading_rad == pytest.approx(math.pi / 2, abs=1e-6)
+    assert half_way.distance_m == pytest.approx(start.distance_m / 2, abs=1e-6)
+
+
+def test_across_the_antimeridian_the_cross_track_sign_and_the_arrival_hold():
+    """Eastbound over 180 deg: a boat 2 m south is to starboard (y = +2,
+    psi_d = 90 - atan(2 / 3) = 56.3 deg, back north towards the line); arrival is past the target, not before it."""
+    target = GeoPoint(-16.8, -179.9995)
+    leg = Leg(seq=1, command=mavlink.MAV_CMD_NAV_WAYPOINT, origin=ANTIMERIDIAN_FIJI, target=target,
+              acceptance_radius_m=2.0, hold_time_s=0.0, speed_m_s=SPEED_M_S)
+    nav = navigator()
+    length = nav.guide(leg, boat_at(leg, 0.0, 0.0), 0.0).distance_m
+    guidance = nav.guide(leg, boat_at(leg, -2.0, length - 20.0), 0.0)
+    assert guidance.cross_track_m == pytest.approx(2.0, abs=1e-6)
+    assert guidance.heading_rad == pytest.approx(math.pi / 2 - math.atan(2.0 / 3.0), abs=1e-6)
+    assert not nav.reached(leg, position_of(leg, 0.0, length - 5.0))
+    assert nav.reached(leg, position_of(leg, 10.0, length + 0.5))
+
+
+def test_south_of_the_equator_a_north_east_leg_is_steered_as_in_the_north():
+    """At 33.9 S (Sydney) the geometry is the same: a north-east leg is 45 deg, and a boat
+    3 m to its south-east (starboard) side is steered 45 - atan(3 / 3) = 0 deg."""
+    sydney = GeoPoint(-33.87, 151.21)
+    leg = leg_from(sydney, 100.0, 100.0)
+    offset = 3.0 / math.sqrt(2.0)
+    guidance = navigator().guide(leg, boat_at(leg, 40.0 - offset, 40.0 + offset), 0.0)
+    assert guidance.cross_track_m == pytest.approx(3.0, abs=1e-6)
+    assert guidance.heading_rad == pytest.approx(0.0, abs=1e-6)
