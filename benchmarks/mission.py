@@ -23,9 +23,9 @@ import numpy as np  # noqa: E402
 from mission.files import load_mission_file  # noqa: E402
 from mavboat.metrics import cross_track_m, distance_to_m, max_abs, rms  # noqa: E402
 from mavboat.modes import ModeNumber  # noqa: E402
+from mavboat.closed_loop import ClosedLoop  # noqa: E402
 from sitl.hil import DEFAULT_FRAME_STEPS  # noqa: E402
 from sitl.scenario import Scenario, load_scenario  # noqa: E402
-from tests.closed_loop import ClosedLoop  # noqa: E402
 
 EXAMPLE = ROOT / "mission" / "examples" / "lake_vicchio.waypoints"
 NAMES = {1: "A", 2: "B", 3: "C", 4: "D"}
@@ -40,20 +40,18 @@ def sail(nav_type: int, scenario: Scenario, limit_s: float, params: dict[str, fl
         loop.vehicle.mission_service.replace(mission)
         loop.wait_ready()
         loop.arm()
-        loop.vehicle.set_mode(ModeNumber.AUTO, "benchmark")
+        loop.vehicle.modes.set_mode(ModeNumber.AUTO, "benchmark")
         reached: list[tuple[float, int]] = []
         # per leg (cycle, seq): its origin and target, and the true positions while it ran
         legs: dict[tuple[int, int], tuple] = {}
         samples: dict[tuple[int, int], list[tuple[float, float]]] = {}
         state = {"cycle": 0, "last_seq": None}
-        broadcast = loop.vehicle.router.broadcast
 
-        def on_broadcast(msg):
-            if msg.get_type() == "MISSION_ITEM_REACHED":
+        def on_message(direction, ep, msg, frame) -> None:
+            if direction == "out" and msg.get_type() == "MISSION_ITEM_REACHED":
                 reached.append((loop.sim.time_s, msg.seq))
-            broadcast(msg)
 
-        loop.vehicle.router.broadcast = on_broadcast
+        loop.vehicle.router.taps.append(on_message)
 
         def track(l: ClosedLoop) -> None:
             out = l.vehicle.missions.last
@@ -69,8 +67,8 @@ def sail(nav_type: int, scenario: Scenario, limit_s: float, params: dict[str, fl
 
         loop.observers.append(track)
         start = loop.sim.time_s
-        loop.run(limit_s, until=lambda l: l.vehicle.mode.number != ModeNumber.AUTO)
-        finished = loop.vehicle.mode.number != ModeNumber.AUTO
+        loop.run(limit_s, until=lambda l: l.vehicle.state.mode.number != ModeNumber.AUTO)
+        finished = loop.vehicle.state.mode.number != ModeNumber.AUTO
         duration = loop.sim.time_s - start
         loop.close()
     a_times = [t for t, seq in reached if seq == 1]

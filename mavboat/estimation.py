@@ -1,17 +1,21 @@
-"""The vehicle's state estimate: attitude from the selected estimator, position from GPS.
+"""The vehicle's state estimate: what every estimator offers, and the compass-and-GPS one.
 
-This is the thin edge between sensor samples and the pure maths in ``estimators``:
-it applies the compass calibration parameters, finds the declination (World Magnetic
-Model unless COMPASS_AUTODEC is off) and assembles a NavState.
+``StateEstimator`` is the interface EST_TYPE chooses behind (``mavboat.algorithms``).
+``CompassGpsEstimator`` is the thin edge between sensor samples and the pure maths in
+``estimators``: it applies the compass calibration parameters, finds the declination
+(World Magnetic Model unless COMPASS_AUTODEC is off, or the thesis' fixed value) and
+assembles a NavState with the latest GPS fix as the position.
 """
 
 from __future__ import annotations
 
 import math
 from datetime import datetime, timezone
+from typing import Protocol
 
 from estimators.declination import decimal_year, declination_rad
-from estimators.seed_attitude import SeedAttitudeEstimator
+from estimators.base import AttitudeEstimate
+from estimators.seed_attitude import SeedAttitudeConfig, SeedAttitudeEstimator
 from mavboat.params import ParamRegistry, ParamSpec, ParamType
 from mavboat.state import GpsFix, ImuSample, NavState
 
@@ -30,12 +34,52 @@ _NOMINAL_IMU_DT_S = 0.01
 _MAX_IMU_DT_S = 0.2
 
 
-class StateEstimator:
-    """Feeds IMU samples to the attitude estimator and pairs the result with the latest GPS fix."""
+SEED_DECLINATION_RAD = math.radians(2.0)
+"""The thesis' fixed declination (Italy), used whatever the place."""
 
-    def __init__(self, params: ParamRegistry, date: datetime | None = None) -> None:
+
+class StateEstimator(Protocol):
+    """An estimator of where the boat is and where it points, fed sample by sample."""
+
+    @property
+    def attitude(self) -> AttitudeEstimate | None:
+        """The latest attitude estimate (None before the first IMU sample)."""
+        ...
+
+    @property
+    def declination_rad(self) -> float:
+        """The magnetic declination in use, rad (east positive)."""
+        ...
+
+    def on_imu(self, sample: ImuSample) -> None:
+        """Advance the estimate by one IMU sample."""
+        ...
+
+    def on_gps(self, fix: GpsFix) -> None:
+        """Take one GPS fix."""
+        ...
+
+    def position_ok(self, now_s: float) -> bool:
+        """True while the position can be trusted."""
+        ...
+
+    def nav_state(self, now_s: float) -> NavState | None:
+        """The combined estimate at ``now_s``, or None before the first IMU sample."""
+        ...
+
+
+class CompassGpsEstimator:
+    """Feeds IMU samples to an attitude filter and pairs the result with the latest GPS fix.
+
+    ``fixed_declination_rad`` replaces the World Magnetic Model and COMPASS_DEC (the
+    thesis' variant); None chooses by COMPASS_AUTODEC.
+    """
+
+    def __init__(self, params: ParamRegistry, attitude: SeedAttitudeEstimator, date: datetime | None = None,
+                 fixed_declination_rad: float | None = None) -> None:
         self._params = params
-        self._attitude = SeedAttitudeEstimator()
+        self._attitude = attitude
+        self._fixed_declination_rad = fixed_declination_rad
         self._year = decimal_year(date or datetime.now(timezone.utc))
         self._last_imu_time_s: float | None = None
         self._estimate = None
@@ -58,7 +102,9 @@ class StateEstimator:
         return self._declination_in_use_rad
 
     def _choose_declination(self) -> None:
-        if not self._params["COMPASS_AUTODEC"]:
+        if self._fixed_declination_rad is not None:
+            self._declination_in_use_rad = self._fixed_declination_rad
+        elif not self._params["COMPASS_AUTODEC"]:
             self._declination_in_use_rad = float(self._params["COMPASS_DEC"])
         else:
             self._declination_in_use_rad = self._wmm_declination_rad or 0.0
@@ -117,3 +163,16 @@ class StateEstimator:
             self._load_offsets()
         elif name in ("COMPASS_AUTODEC", "COMPASS_DEC"):
             self._choose_declination()
+
+
+def mavboat_estimator(params: ParamRegistry, date: datetime | None = None) -> CompassGpsEstimator:
+    """EST_TYPE 0: the angle/bias filters with exact tilt compensation and the World Magnetic Model."""
+    return CompassGpsEstimator(params, SeedAttitudeEstimator(), date)
+
+
+def seed_estimator(params: ParamRegistry, date: datetime | None = None) -> CompassGpsEstimator:
+    """EST_TYPE 1: the thesis' estimation: its three filters and constants, its tilt projection
+    (cross terms dropped), its hard-iron-only calibration (COMPASS_OFS_*), its two-sphere compass
+    gate and its fixed +2 deg declination wherever the boat is."""
+    attitude = SeedAttitudeEstimator(SeedAttitudeConfig(tilt_compensation="seed"))
+    return CompassGpsEstimator(params, attitude, date, fixed_declination_rad=SEED_DECLINATION_RAD)

@@ -23,16 +23,19 @@ resume what it was doing (as in Rover: the previous mode is not restored).
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
+from dataclasses import dataclass
 from enum import Enum
-from typing import TYPE_CHECKING
 
-from mission.geodesy import GeoPoint
+from mavboat.clock import Clock
+from mavboat.fence_check import FenceCheck
+from mavboat.link.router import Router
 from mavboat.mavlink import mavlink
 from mavboat.modes.base import ModeNumber
-from mavboat.params import ParamSpec, ParamType
-
-if TYPE_CHECKING:
-    from mavboat.vehicle import Vehicle
+from mavboat.params import ParamRegistry, ParamSpec, ParamType
+from mavboat.pilot import PilotInput
+from mavboat.services.statustext import StatusText
+from mavboat.vehicle_state import VehicleState
 
 ACTION_NONE, ACTION_RTL, ACTION_HOLD = 0, 1, 2
 STUCK_TURN_RATE_RAD_S = 0.1
@@ -71,31 +74,47 @@ class Failsafe(Enum):
     STUCK = "Stuck"
 
 
+@dataclass(frozen=True)
+class FailsafeContext:
+    """What the failsafes read (the state, the pilot's inputs, the fence) and what they may do
+    (change mode, clear the pilot's overrides, announce)."""
+
+    state: VehicleState
+    params: ParamRegistry
+    clock: Clock
+    router: Router
+    pilot: PilotInput
+    fence: FenceCheck
+    status: StatusText
+    set_mode: Callable[[int, str], str | None]
+    send_heartbeat: Callable[[], object]
+
+
 class Failsafes:
     """Watches the triggers at 10 Hz and takes the actions."""
 
-    def __init__(self, vehicle: "Vehicle") -> None:
-        self._vehicle = vehicle
+    def __init__(self, ctx: FailsafeContext) -> None:
+        self._ctx = ctx
         self.active: set[Failsafe] = set()
         self.last_gcs_heartbeat_s: float | None = None
         self._low_since: dict[Failsafe, float] = {}
         self._push_start_s: float | None = None
         self._push_samples: list[tuple[float, float]] = []
         self.fence_breach_m = -math.inf
-        vehicle.router.subscribe("HEARTBEAT", self._on_heartbeat)
+        ctx.router.subscribe("HEARTBEAT", self._on_heartbeat)
 
     def _on_heartbeat(self, ep, msg) -> None:
         if msg.type != mavlink.MAV_TYPE_GCS:
             return
-        wanted = int(self._vehicle.params["SYSID_MYGCS"])
+        wanted = int(self._ctx.params["SYSID_MYGCS"])
         if wanted and msg.get_srcSystem() != wanted:
             return
-        self.last_gcs_heartbeat_s = self._vehicle.clock.now_s()
+        self.last_gcs_heartbeat_s = self._ctx.clock.now_s()
 
     def update(self, now_s: float) -> None:
         """Check every trigger; act on the ones that just fired, announce the ones that cleared."""
-        v = self._vehicle
-        p = v.params
+        v = self._ctx.state
+        p = self._ctx.params
         continue_mission = p["FS_GCS_ENABLE"] == 2 and v.mode.number == ModeNumber.AUTO
         self._check(Failsafe.GCS, self._gcs_lost(now_s), not continue_mission, int(p["FS_ACTION"]))
         self._check(Failsafe.RC, self._rc_lost(now_s), v.mode.number == ModeNumber.MANUAL, int(p["FS_ACTION"]))
@@ -108,25 +127,24 @@ class Failsafes:
 
     # ------------------------------------------------------------ triggers
     def _gcs_lost(self, now_s: float) -> bool:
-        p = self._vehicle.params
+        p = self._ctx.params
         if not p["FS_GCS_ENABLE"] or self.last_gcs_heartbeat_s is None:
             return False
         return now_s - self.last_gcs_heartbeat_s > p["FS_GCS_TIMEOUT"]
 
     def _rc_lost(self, now_s: float) -> bool:
-        v = self._vehicle
-        if not v.params["FS_THR_ENABLE"] or v.pilot.rc is None:
+        pilot, p = self._ctx.pilot, self._ctx.params
+        if not p["FS_THR_ENABLE"] or pilot.rc is None:
             return False
-        if v.pilot.sticks(now_s).source == "gcs":
+        if pilot.sticks(now_s).source == "gcs":
             return False
-        return now_s - v.pilot.rc.time_s > v.params["FS_TIMEOUT"]
+        return now_s - pilot.rc.time_s > p["FS_TIMEOUT"]
 
     def _battery(self, now_s: float) -> tuple[bool, bool]:
-        v = self._vehicle
-        battery = v.battery
+        battery = self._ctx.state.battery
         if battery is None:
             return False, False
-        p = v.params
+        p = self._ctx.params
         low = self._sustained(Failsafe.BATTERY_LOW, now_s, _below(battery.voltage_v, p["BATT_LOW_VOLT"])
                               or _reached(battery.consumed_mah, p["BATT_LOW_MAH"]))
         critical = self._sustained(Failsafe.BATTERY_CRITICAL, now_s, _below(battery.voltage_v, p["BATT_CRT_VOLT"])
@@ -140,19 +158,24 @@ class Failsafes:
             self._low_since.pop(kind, None)
             return False
         since = self._low_since.setdefault(kind, now_s)
-        return now_s - since >= self._vehicle.params["BATT_LOW_TIMER"]
+        return now_s - since >= self._ctx.params["BATT_LOW_TIMER"]
 
     def _fence_breached(self) -> bool:
-        v = self._vehicle
-        if not v.params["FENCE_ENABLE"] or not v.position_ok:
+        state, p = self._ctx.state, self._ctx.params
+        if not p["FENCE_ENABLE"] or not state.position_ok:
             self.fence_breach_m = -math.inf
             return False
-        self.fence_breach_m = v.fence_breach_m(GeoPoint(v.nav.lat_deg, v.nav.lon_deg))
-        return self.fence_breach_m > v.params["FENCE_MARGIN"]
+        self.fence_breach_m = self._ctx.fence.breach_m(state.position)
+        return self.fence_breach_m > p["FENCE_MARGIN"]
+
+    @property
+    def fence_alarm(self) -> bool:
+        """True while the boat is more than FENCE_MARGIN outside the fence (for SYS_STATUS)."""
+        return self.fence_breach_m > float(self._ctx.params["FENCE_MARGIN"])
 
     def _stuck(self, now_s: float) -> bool:
-        v = self._vehicle
-        p = v.params
+        v = self._ctx.state
+        p = self._ctx.params
         if Failsafe.STUCK in self.active:
             return v.mode.number == ModeNumber.HOLD  # cleared once someone takes the boat out of HOLD
         pushing = v.armed and v.mode.autonomous and v.actuators.throttle * 100.0 >= p["FS_STUCK_THR"]
@@ -175,33 +198,33 @@ class Failsafes:
     # ------------------------------------------------------------ actions
     def _check(self, kind: Failsafe, condition: bool, applies: bool, action: int) -> None:
         """Fire when ``condition`` starts while it ``applies`` (armed); clear when it ends."""
-        v = self._vehicle
+        ctx = self._ctx
         if condition and kind not in self.active:
-            if not (v.armed and applies):
+            if not (ctx.state.armed and applies):
                 return
             self.active.add(kind)
             self._act(kind, action)
-            v.telemetry.send_now("HEARTBEAT")
+            ctx.send_heartbeat()
         elif not condition and kind in self.active:
             self.active.discard(kind)
-            v.status.info(f"{kind.value} Failsafe Cleared")
-            v.telemetry.send_now("HEARTBEAT")
+            ctx.status.info(f"{kind.value} Failsafe Cleared")
+            ctx.send_heartbeat()
 
     def _act(self, kind: Failsafe, action: int) -> None:
-        v = self._vehicle
+        ctx = self._ctx
         if action == ACTION_NONE:
-            v.status.critical(f"{kind.value} Failsafe")
+            ctx.status.critical(f"{kind.value} Failsafe")
             return
-        v.pilot.clear_overrides()
+        ctx.pilot.clear_overrides()
         if action == ACTION_RTL and not self._holding_for_failsafe():
-            if v.mode.number == ModeNumber.RTL:
-                v.status.critical(f"{kind.value} Failsafe: already RTL")
+            if ctx.state.mode.number == ModeNumber.RTL:
+                ctx.status.critical(f"{kind.value} Failsafe: already RTL")
                 return
-            if v.set_mode(ModeNumber.RTL, f"{kind.value} failsafe") is None:
-                v.status.critical(f"{kind.value} Failsafe: RTL")
+            if ctx.set_mode(ModeNumber.RTL, f"{kind.value} failsafe") is None:
+                ctx.status.critical(f"{kind.value} Failsafe: RTL")
                 return
-        v.set_mode(ModeNumber.HOLD, f"{kind.value} failsafe")
-        v.status.critical(f"{kind.value} Failsafe: HOLD")
+        ctx.set_mode(ModeNumber.HOLD, f"{kind.value} failsafe")
+        ctx.status.critical(f"{kind.value} Failsafe: HOLD")
 
     def _holding_for_failsafe(self) -> bool:
         return any(k in self.active for k in (Failsafe.GPS, Failsafe.BATTERY_CRITICAL, Failsafe.STUCK))

@@ -8,7 +8,8 @@ and the end-of-mission behaviour (MIS_DONE_BEHAVE).
 from __future__ import annotations
 
 import logging
-from typing import TYPE_CHECKING
+from collections.abc import Callable
+from dataclasses import dataclass
 
 from mission.events import (
     DoneBehaviour, HoldStarted, HomeSet, ItemReached, JumpTaken, MissionDone, ReturnHome, ServoSet, SpeedChanged,
@@ -18,11 +19,11 @@ from mission.items import Mission
 from mission.sequencer import MissionState, Phase, Sequencer, SequencerConfig, SequencerOutput
 from mavboat.mavlink import mavlink
 from mavboat.modes.base import ModeNumber
-from mavboat.params import ParamSpec, ParamType
+from mavboat.clock import Clock
+from mavboat.params import ParamRegistry, ParamSpec, ParamType
+from mavboat.services.statustext import StatusText
 from mavboat.state import Home
-
-if TYPE_CHECKING:
-    from mavboat.vehicle import Vehicle
+from mavboat.vehicle_state import VehicleState
 
 logger = logging.getLogger(__name__)
 
@@ -37,18 +38,33 @@ PARAMS = (
 _UINT16_MAX = 65535
 
 
+@dataclass(frozen=True)
+class MissionContext:
+    """What the mission runner reads (state, parameters, clock) and what its events may do."""
+
+    state: VehicleState
+    params: ParamRegistry
+    clock: Clock
+    status: StatusText
+    broadcast: Callable[[mavlink.MAVLink_message], None]
+    send_now: Callable[[str], object]
+    set_mode: Callable[[int, str], str | None]
+    set_servo: Callable[[int, int], None]
+    set_home: Callable[[Home, str], None]
+
+
 class MissionRunner:
     """The MISSION being run and its sequencer; rebuilt whenever a new mission is accepted."""
 
-    def __init__(self, vehicle: "Vehicle") -> None:
-        self._vehicle = vehicle
+    def __init__(self, ctx: MissionContext) -> None:
+        self._ctx = ctx
         self.sequencer: Sequencer | None = None
         self.last: SequencerOutput | None = None
         self._last_reported_seq: int | None = None
 
     def config(self) -> SequencerConfig:
         """Sequencer settings from the parameters."""
-        p = self._vehicle.params
+        p = self._ctx.params
         behaviour = DoneBehaviour.LOITER if p["MIS_DONE_BEHAVE"] else DoneBehaviour.HOLD
         return SequencerConfig(wp_radius_m=float(p["WP_RADIUS"]), done_behaviour=behaviour,
                                default_speed_m_s=float(p["WP_SPEED"]))
@@ -58,19 +74,20 @@ class MissionRunner:
         previous = self.sequencer.current_seq if self.sequencer else None
         self.sequencer = Sequencer(mission, self.config()) if len(mission.items) > 1 else None
         self.last = None
-        if self.sequencer is not None and self._vehicle.home is not None:
-            self.sequencer.set_home(GeoPoint(self._vehicle.home.lat_deg, self._vehicle.home.lon_deg))
-        if self._vehicle.mode.number == ModeNumber.AUTO:
-            now = self._vehicle.clock.now_s()
+        ctx = self._ctx
+        if self.sequencer is not None and ctx.state.home is not None:
+            self.sequencer.set_home(ctx.state.home_point)
+        if ctx.state.mode.number == ModeNumber.AUTO:
+            now = ctx.clock.now_s()
             if self.sequencer is None:
-                self._vehicle.status.warning("Mission cleared: holding")
-                self._vehicle.set_mode(ModeNumber.HOLD, "mission cleared")
+                ctx.status.warning("Mission cleared: holding")
+                ctx.set_mode(ModeNumber.HOLD, "mission cleared")
             else:
                 seq = previous if previous and previous < len(mission.items) else 1
                 self.sequencer.start(now, restart=True)
                 self.sequencer.set_current(seq, now)
-                self._vehicle.status.info("Auto mission changed, restarted command")
-        self._vehicle.telemetry.send_now("MISSION_CURRENT")
+                ctx.status.info("Auto mission changed, restarted command")
+        ctx.send_now("MISSION_CURRENT")
 
     @property
     def has_mission(self) -> bool:
@@ -81,7 +98,7 @@ class MissionRunner:
         seq = self.sequencer
         done = seq.mission_state == MissionState.COMPLETE
         seq.update_config(self.config())
-        seq.start(now_s, restart=bool(self._vehicle.params["MIS_RESTART"]) or done)
+        seq.start(now_s, restart=bool(self._ctx.params["MIS_RESTART"]) or done)
 
     def pause(self) -> None:
         """AUTO was left: the mission pauses where it is."""
@@ -95,7 +112,7 @@ class MissionRunner:
         if not 1 <= seq < len(self.sequencer.mission.items):
             return f"no mission item {seq}"
         self.sequencer.set_current(seq, now_s, reset_jumps=reset_jumps)
-        self._vehicle.telemetry.send_now("MISSION_CURRENT")
+        self._ctx.send_now("MISSION_CURRENT")
         return None
 
     def update(self, now_s: float, position: GeoPoint, navigator) -> SequencerOutput:
@@ -106,43 +123,44 @@ class MissionRunner:
             self._on_event(event)
         if out.current_seq != self._last_reported_seq:
             self._last_reported_seq = out.current_seq
-            self._vehicle.telemetry.send_now("MISSION_CURRENT")
+            self._ctx.send_now("MISSION_CURRENT")
         return out
 
     def _on_event(self, event) -> None:
-        vehicle = self._vehicle
+        ctx = self._ctx
         if isinstance(event, ItemReached):
-            vehicle.router.broadcast(mavlink.MAVLink_mission_item_reached_message(event.seq))
-            vehicle.status.info(f"Reached waypoint #{event.seq}")
+            ctx.broadcast(mavlink.MAVLink_mission_item_reached_message(event.seq))
+            ctx.status.info(f"Reached waypoint #{event.seq}")
         elif isinstance(event, HoldStarted):
             hold = "ever" if event.hold_time_s == float("inf") else f"{event.hold_time_s:g} seconds"
-            vehicle.status.info(f"Reached waypoint #{event.seq}. Hold for {hold}")
+            ctx.status.info(f"Reached waypoint #{event.seq}. Hold for {hold}")
         elif isinstance(event, JumpTaken):
-            vehicle.status.info(f"Jump to #{event.to_seq}, {event.remaining} left")
+            ctx.status.info(f"Jump to #{event.to_seq}, {event.remaining} left")
         elif isinstance(event, ServoSet):
-            vehicle.set_servo(event.channel, event.pwm_us)
+            ctx.set_servo(event.channel, event.pwm_us)
         elif isinstance(event, HomeSet):
-            if event.from_current_position and vehicle.nav is not None:
-                home = Home(vehicle.nav.lat_deg, vehicle.nav.lon_deg, vehicle.nav.alt_m)
+            nav = ctx.state.nav
+            if event.from_current_position and nav is not None:
+                home = Home(nav.lat_deg, nav.lon_deg, nav.alt_m)
             else:
                 home = Home(event.lat_deg, event.lon_deg, event.alt_m)
-            vehicle.set_home(home, "mission")
+            ctx.set_home(home, "mission")
         elif isinstance(event, SpeedChanged):
-            vehicle.status.info(f"Speed {event.speed_m_s:.2f} m/s")
+            ctx.status.info(f"Speed {event.speed_m_s:.2f} m/s")
         elif isinstance(event, ReturnHome):
-            vehicle.status.info("Returning home")
+            ctx.status.info("Returning home")
         elif isinstance(event, MissionDone):
-            vehicle.status.info("Mission complete")
-            vehicle.telemetry.send_now("MISSION_CURRENT")
+            ctx.status.info("Mission complete")
+            ctx.send_now("MISSION_CURRENT")
             done_mode = ModeNumber.LOITER if event.behaviour == DoneBehaviour.LOITER else ModeNumber.HOLD
-            vehicle.set_mode(done_mode, "mission complete")
+            ctx.set_mode(done_mode, "mission complete")
 
     def mission_current_message(self) -> mavlink.MAVLink_message:
         """MISSION_CURRENT with the v2 fields (total excludes home, as the spec asks)."""
         seq = self.sequencer
         if seq is None:
             return mavlink.MAVLink_mission_current_message(0, _UINT16_MAX, mavlink.MISSION_STATE_NO_MISSION, 0)
-        in_auto = 1 if self._vehicle.mode.number == ModeNumber.AUTO else 0
+        in_auto = 1 if self._ctx.state.mode.number == ModeNumber.AUTO else 0
         return mavlink.MAVLink_mission_current_message(
             seq.current_seq, len(seq.mission.items) - 1, int(seq.mission_state), in_auto)
 

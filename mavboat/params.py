@@ -101,6 +101,7 @@ class ParamRegistry:
         self._values: dict[str, float] = {}
         self._order: list[str] = []
         self._listeners: list[Callable[[str, float], None]] = []
+        self._guards: dict[str, Callable[[str, float], str | None]] = {}
         self.store: "ParamStore | None" = None
         for spec in specs:
             self.declare(spec)
@@ -163,12 +164,21 @@ class ParamRegistry:
         """Call ``listener(name, value)`` after every accepted change."""
         self._listeners.append(listener)
 
+    def guard(self, name: str, check: Callable[[str, float], str | None]) -> None:
+        """Ask ``check(name, value)`` before every change of ``name``: a reason refuses the change."""
+        self.spec(name)
+        self._guards[name] = check
+
     def set(self, name: str, value: float, persist: bool = True) -> float:
         """Validate and store ``value``; return the stored value or raise ParamError (value unchanged)."""
         spec = self.spec(name)
         stored = spec.coerce(value)
         if stored == self._values[name]:
             return stored
+        guard = self._guards.get(name)
+        refusal = guard(name, stored) if guard is not None else None
+        if refusal:
+            raise ParamError(refusal)
         self._values[name] = stored
         if persist and self.store is not None:
             self.store.save(self._values, self._specs)

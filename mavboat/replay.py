@@ -22,6 +22,7 @@ from typing import Iterable
 
 import numpy as np
 
+from mavboat.algorithms import build_estimator
 from mavboat.estimation import MILLIGAUSS_TO_TESLA, StateEstimator
 from mavboat.hal.sitl import gps_from_hil, imu_from_hil
 from mavboat.logs.run_data import RunData, Series, load_run_files, run_from_state_log
@@ -175,7 +176,7 @@ def replay_run(files: RunFiles, output: Path, overrides: dict[str, float] | None
                 kind = msg.get_type()
                 if first_unix_s is None:
                     first_unix_s = record.unix_time_s
-                    estimator = StateEstimator(params, date=datetime.fromtimestamp(first_unix_s, timezone.utc))
+                    estimator = build_estimator(params, date=datetime.fromtimestamp(first_unix_s, timezone.utc))
                 log_time_s = record.unix_time_s - first_unix_s
                 if kind == "HIL_STATE_QUATERNION":
                     truth = truth_from_hil_state(msg)

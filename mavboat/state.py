@@ -122,6 +122,12 @@ SAFE_OUTPUTS = ActuatorCommand(0.0, 0.0)
 """Rudder centred, motor stopped."""
 
 
+HOME_ALT_MIN_M = -500.0
+"""Lowest home altitude accepted (a lake can lie below sea level: the Dead Sea is at -430 m)."""
+HOME_ALT_MAX_M = 9000.0
+"""Highest home altitude accepted."""
+
+
 @dataclass(frozen=True)
 class Home:
     """Where the boat returns to: mission item 0 and HOME_POSITION."""

@@ -1,15 +1,17 @@
-"""The vehicle: one loop that reads sensors, estimates, runs the mode, drives the outputs.
+"""The vehicle: the composition root that builds the parts and runs the loop.
 
-Composition root of the autopilot. Everything time-dependent reads the injected clock;
-in SITL every HIL_SENSOR is one tick, so a run is deterministic and as fast as the
-simulator allows. Nothing here blocks except the wait for the next sensor sample.
+Each part gets a narrow context of what it reads and what it may change (modes, failsafes,
+the mission runner, the command services, the reports), never the vehicle. The loop reads
+the sensors, updates the estimator at every IMU sample, then runs the due tasks once per
+sensor frame: estimate, mode, guidance and control (the helm), telemetry, parameters,
+failsafes. Everything time-dependent reads the injected clock; in SITL every HIL_SENSOR
+is one tick, so a run is deterministic and as fast as the simulator allows. Nothing here
+blocks except the wait for the next sensor sample.
 """
 
 from __future__ import annotations
 
-import dataclasses
 import logging
-import math
 import os
 import select
 import time
@@ -18,68 +20,36 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Callable
 
-from mavboat import estimation, failsafe, fence, mission_runner, pilot
+from mavboat.algorithms import Algorithms
+from mavboat.arming import Arming, ArmingContext
 from mavboat.clock import Clock, MonotonicClock
-from mavboat.control import speed, steering
-from mavboat.control.speed import SeedSpeedPid, SpeedController
-from mavboat.control.steering import HeadingController, SeedRudderPid
-from mavboat.estimation import MILLIGAUSS_TO_TESLA, StateEstimator
-from mavboat.failsafe import Failsafe, Failsafes
-from mavboat.fence import Geofence
+from mavboat.failsafe import FailsafeContext, Failsafes
+from mavboat.fence_check import FenceCheck
 from mavboat.hal.base import Backend
+from mavboat.helm import CONTROL_RATE_HZ, Helm
 from mavboat.link.router import Router
-from mavboat.mavlink import mavlink
-from mavboat.mission_runner import MissionRunner
-from mavboat.modes import HoldMode, ManualMode, Mode, ModeNumber
-from mavboat.modes.auto import AutoMode
-from mavboat.modes.guided import GuidedMode
-from mavboat.modes.loiter import LoiterMode
-from mavboat.modes.rtl import RtlMode
-from mavboat.navigation import line_of_sight, seed, station
-from mavboat.navigation.base import Guidance, Navigator
-from mavboat.navigation.station import DRIFT
-from mavboat.navigation.line_of_sight import LineOfSightNavigator
-from mavboat.navigation.seed import SeedNavigator
+from mavboat.mission_runner import MissionContext, MissionRunner
+from mavboat.modes.base import ModeContext
+from mavboat.modes.switch import ModeSwitch
 from mavboat.parameters import declared_params
 from mavboat.params import ParamStore, ensure_dir
 from mavboat.pilot import PilotInput
 from mavboat.scheduler import Scheduler
-from mavboat.services.commands import ACCEPTED, CommandRequest, CommandResult, CommandService
-from mavboat.services import nav_commands
+from mavboat.services.commands import CommandService
 from mavboat.services.ftp import FtpNak
 from mavboat.services.mission_service import MissionService
-from mavboat.services.nav_commands import NavCommands
+from mavboat.services.nav_commands import NavCommands, NavContext
 from mavboat.services.param_service import ParamService
-from mavboat.services.reports import register_reports
+from mavboat.services.reports import ReportContext, nav_controller_output, register_reports
 from mavboat.services.statustext import StatusText
 from mavboat.services.telemetry import Telemetry
-from mavboat.state import ActuatorCommand, BatteryState, GpsFix, Home, ImuSample, NavState, RcInput, SensorHealth, Setpoint
-from mission.geodesy import GeoPoint
+from mavboat.services.vehicle_commands import VehicleCommandContext, VehicleCommands
+from mavboat.state import ActuatorCommand, BatteryState, GpsFix, Home, ImuSample, RcInput
+from mavboat.vehicle_state import VehicleState
 from mission.items import Mission, MissionType
-from mission.legs import Leg
 from mission.store import MissionStore, atomic_write_bytes
 
 logger = logging.getLogger(__name__)
-
-# Rate of guidance, control, parameters and telemetry (ArduPilot Rover's 50 Hz loop). They run at
-# most once per sensor frame, so at SITL's default 50 ms lockstep frame they run at 20 Hz: the
-# seed's PID period, and every command computed is one the simulator applies.
-CONTROL_RATE_HZ = 50.0
-# A magnetometer reading outside these bounds is not the Earth's field (ArduPilot's pre-arm bounds).
-MAG_FIELD_MIN_MG = 185.0
-MAG_FIELD_MAX_MG = 875.0
-# Home altitudes a lake can have (as --home accepts).
-HOME_ALT_MIN_M = -500.0
-HOME_ALT_MAX_M = 9000.0
-FORCE_ARM_MAGIC = 21196
-_IMU_TIMEOUT_S = 0.5
-
-
-def _clamp(value: float, low: float) -> float:
-    """``value`` within [low, 1]; a non-finite command is no command (0), never full deflection."""
-    if not math.isfinite(value):
-        return 0.0
-    return max(low, min(1.0, value))
 
 
 @dataclass(frozen=True)
@@ -113,345 +83,102 @@ class LoopStats:
 
 
 class Vehicle:
-    """The autopilot: state, services and the loop, wired together."""
+    """The autopilot: its parts, wired together, and the loop that runs them."""
 
-    def __init__(self, config: VehicleConfig, clock: Clock, backend: Backend, router: Router) -> None:
-        self.config = config
-        self.clock = clock
-        self.backend = backend
-        self.router = router
-        self.uid = uuid.uuid5(uuid.NAMESPACE_URL, f"mavboat:{config.sysid}").int & 0xFFFFFFFFFFFFFFFF
-        self._wall_anchor = time.time() - clock.now_s()
+    def __init__(self, config: VehicleConfig, clock: Clock, backend: Backend, router: Router,
+                 link_clock: Clock | None = None) -> None:
+        """``link_clock`` times the ground stations' transfers (wall time, as their retries are)."""
+        self.config, self.clock, self.backend, self.router = config, clock, backend, router
+        uid = uuid.uuid5(uuid.NAMESPACE_URL, f"mavboat:{config.sysid}").int & 0xFFFFFFFFFFFFFFFF
+        wall_anchor_s = time.time() - clock.now_s()
+        self.reboot_requested = False
+        self.loop_stats = LoopStats()
+        self.recorders: list[Callable[["Vehicle", float], None]] = []
+        """Called with (vehicle, now_s) after every control step: the state log hooks in here."""
 
         self.params = declared_params()
         ensure_dir(config.state_dir)
         self.params.store = ParamStore(config.state_dir, atomic_write_bytes)
-        self.param_problems = self.params.store.load_into(self.params)
+        param_problems = self.params.store.load_into(self.params)
 
+        state = self.state = VehicleState()
         self.status = StatusText(router)
         self.commands = CommandService(router, self.status.send)
         self.telemetry = Telemetry(router, self.commands)
         self.param_service = ParamService(router, self.params, self.status.warning)
         self.ftp = FtpNak(router)
         self.pilot = PilotInput(router, self.params)
-        self.estimator = StateEstimator(self.params)
-
-        self.armed = False
-        self.reboot_requested = False
-        self.home: Home | None = None
-        self._home_set_explicitly = False
-        self.gps: GpsFix | None = None
-        self.battery: BatteryState | None = None
-        self.nav: NavState | None = None
-        self.health = SensorHealth()
-        self.actuators = ActuatorCommand.safe()
-        self.setpoint = Setpoint()
-        self.last_imu: ImuSample | None = None
-        self.loop_stats = LoopStats()
-
-        self.navigators: dict[int, Navigator] = {0: LineOfSightNavigator(self.params), 1: SeedNavigator(self.params)}
-        self.heading_controller = HeadingController(self.params)
-        self.speed_controller = SpeedController(self.params)
-        self.seed_rudder = SeedRudderPid(self.params)
-        self.seed_speed = SeedSpeedPid(self.params)
-        self.guidance: Guidance | None = None
-        self._controllers_at_rest = True
-        self.steering_terms = None
-        self.speed_terms = None
-        # Called with (vehicle, now_s) after every control step: the state log hooks in here.
-        self.recorders: list[Callable[["Vehicle", float], None]] = []
-        self.servo_pwm_us: dict[int, int] = {}
-        self._last_control_s: float | None = None
-        self.control_dt_s = 1.0 / CONTROL_RATE_HZ  # time since the last control step, as guidance integrates it
-
-        self.modes: dict[int, Mode] = {
-            m.number: m for m in (ManualMode(), HoldMode(), LoiterMode(), AutoMode(), RtlMode(), GuidedMode())
-        }
-        initial = int(self.params["INITIAL_MODE"])
-        self.mode: Mode = self.modes.get(initial, self.modes[ModeNumber.MANUAL])
-
-        self.missions = MissionRunner(self)
+        self.algorithms = Algorithms(self.params, lambda: state.armed)
+        self.helm = Helm(state, self.algorithms)
         self.mission_service = MissionService(
-            router, MissionStore(config.state_dir), MonotonicClock(), lambda: self.home,
+            router, MissionStore(config.state_dir), link_clock or MonotonicClock(), lambda: state.home,
             self._on_mission_change, self.status.warning)
-        self.missions.load(self.mission_service.missions[MissionType.MISSION])
-        self.geofence = Geofence(self.mission_service.missions[MissionType.FENCE])
-        self.nav_commands = NavCommands(self)
-        self.failsafes = Failsafes(self)
+        self.fence = FenceCheck(self.params, state, self.mission_service.missions[MissionType.FENCE])
+        send_heartbeat, set_mode = self._send_heartbeat, self._set_mode
 
-        register_reports(self.telemetry, self)
+        self.missions = MissionRunner(MissionContext(
+            state, self.params, clock, self.status, router.broadcast, self.telemetry.send_now, set_mode,
+            self.helm.set_servo, self.set_home))
+        self.modes = ModeSwitch(
+            ModeContext(state, self.params, self.helm, self.missions, self.pilot, self.status, router.broadcast,
+                        self.fence.excludes),
+            int(self.params["INITIAL_MODE"]), clock.now_s, self._on_mode_switch)
+        self.missions.load(self.mission_service.missions[MissionType.MISSION])
+        self.failsafes = Failsafes(FailsafeContext(
+            state, self.params, clock, router, self.pilot, self.fence, self.status, set_mode, send_heartbeat))
+        self.arming = Arming(ArmingContext(
+            state, self.params, lambda: self.algorithms.estimator, self.pilot, self.failsafes, self.fence,
+            self.status, self.set_home, send_heartbeat))
+        self.nav_commands = NavCommands(NavContext(
+            state, self.params, clock, router, self.commands, self.status, self.modes, self.missions,
+            self.mission_service, self.helm, self.pilot, self.fence))
+        self.vehicle_commands = VehicleCommands(VehicleCommandContext(
+            state, router, self.commands, self.telemetry, self.arming, self.modes, self.set_home, self._request_reboot))
+
+        register_reports(self.telemetry, ReportContext(
+            state, self.params, clock, router, self.pilot, self.failsafes, uid,
+            lambda: wall_anchor_s + clock.now_s(), lambda: self.loop_stats.load_permille))
         self.telemetry.add_builder("MISSION_CURRENT", self.missions.mission_current_message)
-        self.telemetry.add_builder("NAV_CONTROLLER_OUTPUT", self._nav_controller_output)
-        self._register_commands()
-        router.subscribe("SET_MODE", self._on_set_mode)
+        self.telemetry.add_builder("NAV_CONTROLLER_OUTPUT", lambda: nav_controller_output(state, self.helm.guidance))
 
         self.scheduler = Scheduler()
         self.scheduler.add("navigation", CONTROL_RATE_HZ, self._navigation_step, budget_s=0.0005)
         self.scheduler.add("control", CONTROL_RATE_HZ, self._control_step, budget_s=0.002)
-        self.scheduler.add("health", 10.0, self._health_step, budget_s=0.001)
+        self.scheduler.add("health", 10.0, self.arming.update_health, budget_s=0.001)
         self.scheduler.add("missions", 10.0, self._mission_step, budget_s=0.002)
         self.scheduler.add("failsafe", 10.0, self.failsafes.update, budget_s=0.001)
         self.scheduler.add("params", CONTROL_RATE_HZ, self.param_service.update, budget_s=0.002)
         self.scheduler.add("telemetry", CONTROL_RATE_HZ, self.telemetry.update, budget_s=0.003)
 
-        for problem in self.param_problems:
+        for problem in param_problems:
             self.status.warning(problem[-50:])
 
-    # ------------------------------------------------------------------ state
-    @property
-    def position_ok(self) -> bool:
-        """True while the position estimate can be trusted."""
-        return self.nav is not None and self.nav.position_ok
-
-    @property
-    def failsafe_active(self) -> bool:
-        """True while any failsafe is in force."""
-        return bool(self.failsafes.active)
-
-    @property
-    def fence_alarm(self) -> bool:
-        """True while the boat is outside the fence (for SYS_STATUS)."""
-        return self.failsafes.fence_breach_m > float(self.params["FENCE_MARGIN"])
-
-    def fence_breach_m(self, point: GeoPoint) -> float:
-        """How far outside the geofence ``point`` is (<= 0 inside)."""
-        home = GeoPoint(self.home.lat_deg, self.home.lon_deg) if self.home else None
-        return self.geofence.breach_m(point, home, float(self.params["FENCE_RADIUS"]))
-
-    def outside_fence(self, point: GeoPoint) -> bool:
-        """True when an enabled fence excludes ``point`` (targets get no margin)."""
-        return bool(self.params["FENCE_ENABLE"]) and self.fence_breach_m(point) > 0.0
-
-    @property
-    def seed_baseline(self) -> bool:
-        """True when NAV_TYPE selects the seed thesis' navigator and controllers."""
-        return bool(self.params["NAV_TYPE"])
-
-    @property
-    def navigator(self) -> Navigator:
-        """The navigator NAV_TYPE selects."""
-        return self.navigators[int(self.params["NAV_TYPE"])]
-
-    def guide(self, leg: Leg) -> Guidance:
-        """One guidance step along ``leg`` from the current estimate (kept for telemetry)."""
-        self.guidance = self.navigator.guide(leg, self.nav, self.control_dt_s)
-        return self.guidance
-
-    def guided_go_to(self, lat_deg: float, lon_deg: float, speed_m_s: float | None) -> str | None:
-        """Send the boat to a point in GUIDED; None on success, else why not."""
-        if self.mode.number != ModeNumber.GUIDED:
-            return "not in GUIDED"
-        if not (-90 <= lat_deg <= 90 and -180 <= lon_deg <= 180):
-            return "go to: invalid position"
-        if self.outside_fence(GeoPoint(lat_deg, lon_deg)):
-            return "go to: target outside the fence"
-        self.mode.go_to(self, lat_deg, lon_deg, speed_m_s)
-        return None
-
-    def change_speed(self, speed_m_s: float) -> str | None:
-        """DO_CHANGE_SPEED as a command: the running leg takes the new speed (not saved)."""
-        number = self.mode.number
-        if number == ModeNumber.GUIDED and self.mode.leg is not None:
-            self.mode.go_to(self, self.mode.leg.target.lat_deg, self.mode.leg.target.lon_deg, speed_m_s)
-            return None
-        if number == ModeNumber.RTL:
-            self.mode.change_speed(speed_m_s)
-            return None
-        if number == ModeNumber.AUTO and self.missions.sequencer is not None:
-            self.missions.sequencer.change_speed(speed_m_s)
-            return None
-        return "change speed: not in AUTO, GUIDED or RTL"
-
-    def set_servo(self, channel: int, pwm_us: int) -> None:
-        """Hold an auxiliary servo output (bait release and the like) at ``pwm_us``."""
-        self.servo_pwm_us[channel] = pwm_us
-
-    def unix_time_s(self) -> float:
-        """UNIX time for SYSTEM_TIME: the start instant plus vehicle time."""
-        return self._wall_anchor + self.clock.now_s()
-
-    def loop_load_permille(self) -> float:
-        """Share of one core the loop used over the last second of wall time, in permille."""
-        return self.loop_stats.load_permille
-
-    def heartbeat_message(self) -> mavlink.MAVLink_message:
-        """HEARTBEAT as ArduPilot Rover fills it for a boat."""
-        base_mode = mavlink.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED
-        if self.armed:
-            base_mode |= mavlink.MAV_MODE_FLAG_SAFETY_ARMED
-        if self.mode.uses_pilot_input:
-            base_mode |= mavlink.MAV_MODE_FLAG_MANUAL_INPUT_ENABLED
-        if self.mode.autonomous:
-            base_mode |= mavlink.MAV_MODE_FLAG_GUIDED_ENABLED | mavlink.MAV_MODE_FLAG_AUTO_ENABLED
-        if self.failsafe_active:
-            system_status = mavlink.MAV_STATE_CRITICAL
-        elif self.nav is None:
-            system_status = mavlink.MAV_STATE_BOOT
-        elif self.armed:
-            system_status = mavlink.MAV_STATE_ACTIVE
-        else:
-            system_status = mavlink.MAV_STATE_STANDBY
-        return mavlink.MAVLink_heartbeat_message(
-            mavlink.MAV_TYPE_SURFACE_BOAT, mavlink.MAV_AUTOPILOT_ARDUPILOTMEGA, base_mode,
-            int(self.mode.number), system_status, 3,
-        )
-
-    # ------------------------------------------------------------------ mode and arming
-    def set_mode(self, number: int, reason: str) -> str | None:
-        """Switch to mode ``number``; None on success, else why not (and announced)."""
-        mode = self.modes.get(number)
-        now = self.clock.now_s()
-        if mode is None:
-            return f"mode {number} not available"
-        if mode is self.mode:
-            return None
-        refusal = mode.enter(self, now)
-        if refusal:
-            self.status.warning(refusal)
-            return refusal
-        self.mode.exit(self, now)
-        self.mode = mode
-        self._reset_controllers()
-        logger.info("mode %s (%s)", mode.name, reason)
-        self.telemetry.send_now("HEARTBEAT")
-        return None
-
-    def prearm_failures(self) -> list[str]:
-        """Reasons the boat is not ready to arm (empty when it is)."""
-        failures = []
-        if not (self.health.gyro and self.health.accel):
-            failures.append("IMU not healthy")
-        if not self.health.ahrs:
-            failures.append("attitude estimate not healthy")
-        if not self.health.gps:
-            failures.append("no GPS fix")
-        if self.home is None:
-            failures.append("home not set")
-        if self.last_imu is not None:
-            field_mg = math.hypot(*self.last_imu.mag_t) / MILLIGAUSS_TO_TESLA
-            if not MAG_FIELD_MIN_MG <= field_mg <= MAG_FIELD_MAX_MG:
-                failures.append(f"compass field {field_mg:.0f} mG implausible")
-        battery = self.battery
-        critical_v = self.params["BATT_CRT_VOLT"]
-        if battery is not None and critical_v > 0 and battery.voltage_v < critical_v:
-            failures.append(f"battery {battery.voltage_v:.1f} V below critical")
-        if self.position_ok and self.outside_fence(GeoPoint(self.nav.lat_deg, self.nav.lon_deg)):
-            failures.append("outside the fence")
-        return failures
-
-    def arm(self, force: bool = False) -> str | None:
-        """Arm; None on success, else the reason (pre-arm failure or a mode that may not be armed in)."""
-        if self.armed:
-            return None
-        if not self.mode.can_arm_in:
-            return f"cannot arm in {self.mode.name}"
-        if self.params["ARMING_CHECK"] and not force:
-            failures = self.prearm_failures()
-            if failures:
-                return "Arm: " + failures[0]
-        if not self._home_set_explicitly and self.position_ok:
-            # as ArduPilot: home is where the boat is armed, unless someone put it elsewhere
-            self.set_home(Home(self.nav.lat_deg, self.nav.lon_deg, self.nav.alt_m), "armed here")
-        self.armed = True
-        self.status.info("Throttle armed")
-        self.telemetry.send_now("HEARTBEAT")
-        return None
-
-    def disarm(self, reason: str) -> None:
-        """Disarm: outputs go safe at once."""
-        if not self.armed:
-            return
-        self.armed = False
-        self.actuators = ActuatorCommand.safe()
-        self.status.info(f"Throttle disarmed ({reason})")
-        self.telemetry.send_now("HEARTBEAT")
-
     def set_home(self, home: Home, reason: str) -> None:
-        """Move home; ground stations hear of it at once."""
-        self.home = home
+        """Move home; the mission's return leg follows and ground stations hear of it at once."""
+        self.state.home = home
         if self.missions.sequencer is not None:
-            self.missions.sequencer.set_home(GeoPoint(home.lat_deg, home.lon_deg))
+            self.missions.sequencer.set_home(self.state.home_point)
         logger.info("home %.7f %.7f (%s)", home.lat_deg, home.lon_deg, reason)
         self.telemetry.send_now("HOME_POSITION")
 
-    # ------------------------------------------------------------------ commands
-    def _register_commands(self) -> None:
-        register = self.commands.register
-        register(mavlink.MAV_CMD_COMPONENT_ARM_DISARM, self._cmd_arm_disarm)
-        register(mavlink.MAV_CMD_DO_SET_MODE, self._cmd_set_mode)
-        register(mavlink.MAV_CMD_GET_HOME_POSITION, self._cmd_get_home)
-        register(mavlink.MAV_CMD_REQUEST_AUTOPILOT_CAPABILITIES, self._cmd_capabilities)
-        register(mavlink.MAV_CMD_DO_SET_HOME, self._cmd_set_home)
-        register(mavlink.MAV_CMD_PREFLIGHT_REBOOT_SHUTDOWN, self._cmd_reboot)
+    def _set_mode(self, number: int, reason: str) -> str | None:
+        return self.modes.set_mode(number, reason)
 
-    def _cmd_arm_disarm(self, request: CommandRequest) -> CommandResult:
-        if request.param(1) is None:
-            return CommandResult(mavlink.MAV_RESULT_DENIED, "arm/disarm: param1 not given")
-        want_armed = request.param(1) >= 0.5
-        force = request.param(2) == FORCE_ARM_MAGIC
-        if not want_armed:
-            self.disarm("ground station")
-            return ACCEPTED
-        refusal = self.arm(force=force)
-        if refusal:
-            return CommandResult(mavlink.MAV_RESULT_FAILED, refusal)
-        return ACCEPTED
+    def _send_heartbeat(self) -> None:
+        self.telemetry.send_now("HEARTBEAT")
 
-    def _cmd_set_mode(self, request: CommandRequest) -> CommandResult:
-        base_mode = int(request.param(1) or 0)
-        custom_mode = request.param(2)
-        if not base_mode & mavlink.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED or custom_mode is None:
-            return CommandResult(mavlink.MAV_RESULT_DENIED, "set mode: only custom modes are supported")
-        refusal = self.set_mode(int(custom_mode), "ground station")
-        if refusal:
-            return CommandResult(mavlink.MAV_RESULT_DENIED)
-        return ACCEPTED
-
-    def _on_set_mode(self, ep, msg) -> None:
-        if msg.target_system not in (0, self.router.sysid):
-            return
-        if msg.base_mode & mavlink.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED:
-            refusal = self.set_mode(int(msg.custom_mode), "ground station")
-            result = CommandResult(mavlink.MAV_RESULT_DENIED if refusal else mavlink.MAV_RESULT_ACCEPTED)
-        else:
-            result = CommandResult(mavlink.MAV_RESULT_DENIED, "set mode: only custom modes are supported")
-        # ArduPilot answers SET_MODE with a COMMAND_ACK for command 11.
-        self.commands.acknowledge(ep, mavlink.MAVLINK_MSG_ID_SET_MODE, result, msg.get_srcSystem(), msg.get_srcComponent())
-
-    def _cmd_reboot(self, request: CommandRequest) -> CommandResult:
-        action = int(request.param(1) or 0)
-        if action != 1:
-            return CommandResult(mavlink.MAV_RESULT_UNSUPPORTED)
-        if self.armed:
-            return CommandResult(mavlink.MAV_RESULT_DENIED, "Reboot: disarm first")
+    def _request_reboot(self) -> None:
         self.reboot_requested = True
-        return CommandResult(mavlink.MAV_RESULT_ACCEPTED, "Rebooting")
 
-    def _cmd_get_home(self, request: CommandRequest) -> CommandResult:
-        if not self.telemetry.send_now("HOME_POSITION", request.endpoint):
-            return CommandResult(mavlink.MAV_RESULT_FAILED)
-        return ACCEPTED
+    def _on_mode_switch(self) -> None:
+        self.helm.reset_controllers()
+        self._send_heartbeat()
 
-    def _cmd_capabilities(self, request: CommandRequest) -> CommandResult:
-        self.telemetry.send_now("AUTOPILOT_VERSION", request.endpoint)
-        return ACCEPTED
-
-    def _cmd_set_home(self, request: CommandRequest) -> CommandResult:
-        if (request.param(1) or 0.0) >= 0.5:
-            if not self.position_ok:
-                return CommandResult(mavlink.MAV_RESULT_FAILED, "set home: no position")
-            self.set_home(Home(self.nav.lat_deg, self.nav.lon_deg, self.nav.alt_m), "here")
-            self._home_set_explicitly = True
-            return ACCEPTED
-        lat, lon = request.lat_deg, request.lon_deg
-        if lat is None or lon is None or not (-90 <= lat <= 90 and -180 <= lon <= 180) or (lat == 0 and lon == 0):
-            return CommandResult(mavlink.MAV_RESULT_DENIED, "set home: invalid position")
-        alt = request.param(7)
-        if alt is not None and not HOME_ALT_MIN_M <= alt <= HOME_ALT_MAX_M:
-            return CommandResult(mavlink.MAV_RESULT_DENIED, f"set home: altitude {alt:g} m out of range")
-        self.set_home(Home(lat, lon, alt if alt is not None else 0.0), "ground station")
-        self._home_set_explicitly = True
-        return ACCEPTED
+    def _on_mission_change(self, mission_type: MissionType, mission: Mission) -> None:
+        if mission_type == MissionType.MISSION:
+            self.missions.load(mission)
+        elif mission_type == MissionType.FENCE:
+            self.fence.load(mission)
 
     # ------------------------------------------------------------------ the loop
     def on_events(self, events) -> None:
@@ -473,121 +200,38 @@ class Vehicle:
                 self.pilot.set_time(now)
                 self.scheduler.run_due(now)
         if sampled:
-            self.backend.write(self.actuators, self.armed)
+            self.backend.write(self.state.actuators, self.state.armed)
 
     def on_event(self, event) -> bool:
         """Take one sensor event from the backend; True for an IMU sample (the clock moved on)."""
+        state = self.state
         if isinstance(event, ImuSample):
             self.clock.advance_to(event.time_s)
-            self.last_imu = event
-            self.estimator.on_imu(event)
+            state.last_imu = event
+            self.algorithms.estimator.on_imu(event)
             return True
         if isinstance(event, GpsFix):
-            self.gps = event
-            self.estimator.on_gps(event)
-            if self.home is None and event.has_fix and not self.armed:
+            state.gps = event
+            self.algorithms.estimator.on_gps(event)
+            if state.home is None and event.has_fix and not state.armed:
                 self.set_home(Home(event.lat_deg, event.lon_deg, event.alt_m), "first GPS fix")
         elif isinstance(event, RcInput):
             self.pilot.update_rc(event)
         elif isinstance(event, BatteryState):
-            self.battery = event
+            state.battery = event
         return False
-
-    def _on_mission_change(self, mission_type: MissionType, mission: Mission) -> None:
-        if mission_type == MissionType.MISSION:
-            self.missions.load(mission)
-        elif mission_type == MissionType.FENCE:
-            self.geofence = Geofence(mission)
 
     def _mission_step(self, now_s: float) -> None:
         self.mission_service.update(now_s)
         self.nav_commands.check_rc_switch(now_s)
 
     def _navigation_step(self, now_s: float) -> None:
-        self.nav = self.estimator.nav_state(now_s)
+        self.state.nav = self.algorithms.estimator.nav_state(now_s)
 
     def _control_step(self, now_s: float) -> None:
-        dt = self.control_dt_s = (now_s - self._last_control_s if self._last_control_s is not None
-                                  else 1.0 / CONTROL_RATE_HZ)
-        self._last_control_s = now_s
-        self.guidance = None
-        if self.mode.needs_position and not self.position_ok:
-            setpoint = DRIFT  # never steer on a stale position, whatever the failsafe settings
-        else:
-            setpoint = self.mode.update(self, now_s)
-        rudder = setpoint.rudder if setpoint.rudder is not None else 0.0
-        throttle = setpoint.throttle if setpoint.throttle is not None else 0.0
-        nav = self.nav
-        self.setpoint = setpoint
-        self.steering_terms = self.speed_terms = None
-        if setpoint.heading_rad is not None and nav is not None:
-            self._controllers_at_rest = False
-            if self.seed_baseline:
-                steering = self.seed_rudder.update(setpoint.heading_rad, nav.yaw_rad, now_s)
-            else:
-                steering = self.heading_controller.update(
-                    setpoint.heading_rad, nav.yaw_rad, nav.rates_rad_s[2], nav.ground_speed_m_s, dt)
-            rudder, self.steering_terms = steering.rudder, steering.terms
-        holding_speed = setpoint.speed_m_s is not None and nav is not None
-        if holding_speed:
-            self._controllers_at_rest = False
-            if self.seed_baseline:
-                speed = self.seed_speed.update(setpoint.speed_m_s, nav.ground_speed_m_s, now_s)
-            else:
-                speed = self.speed_controller.update(setpoint.speed_m_s, nav.ground_speed_m_s, dt)
-            throttle, self.speed_terms = speed.throttle, speed.terms
-        else:
-            self._reset_controllers()
-        if not self.armed:
-            self.actuators = ActuatorCommand.safe()
-            if holding_speed:  # otherwise just reset above; nothing winds up while the outputs are held safe
-                self._reset_controllers()
-        else:
-            self.actuators = ActuatorCommand(
-                rudder=_clamp(rudder, -1.0), throttle=_clamp(throttle, 0.0),
-                servo_pwm_us=tuple(self.servo_pwm_us.get(ch, 0) for ch in range(1, 17)),
-            )
+        self.helm.step(now_s)
         for record in self.recorders:
             record(self, now_s)
-
-    def _reset_controllers(self) -> None:
-        if self._controllers_at_rest:
-            return  # nothing has run since the last reset (MANUAL and HOLD ask at every step)
-        for controller in (self.heading_controller, self.speed_controller, self.seed_rudder, self.seed_speed):
-            controller.reset()
-        self._controllers_at_rest = True
-
-    def _nav_controller_output(self):
-        guidance = self.guidance
-        nav = self.nav
-        if guidance is None or nav is None:
-            return None
-        bearing_deg = int(round(math.degrees(guidance.bearing_rad)))
-        return mavlink.MAVLink_nav_controller_output_message(
-            math.degrees(nav.roll_rad), math.degrees(nav.pitch_rad), int(round(math.degrees(guidance.heading_rad))),
-            bearing_deg, min(int(guidance.distance_m), 65535), 0.0, 0.0,
-            0.0 if math.isnan(guidance.cross_track_m) else guidance.cross_track_m,
-        )
-
-    def _health_step(self, now_s: float) -> None:
-        imu = self.last_imu
-        imu_fresh = imu is not None and now_s - imu.time_s <= _IMU_TIMEOUT_S
-        est = self.estimator.attitude
-        gyro_ok = imu_fresh and bool(all(math.isfinite(v) for v in imu.gyro_rad_s))
-        accel_ok = imu_fresh and bool(all(math.isfinite(v) for v in imu.accel_m_s2))
-        mag_ok = imu_fresh and est is not None and bool(est.mag_accepted)
-        health = SensorHealth(
-            gyro=gyro_ok, accel=accel_ok, mag=mag_ok,
-            gps=self.estimator.position_ok(now_s),
-            ahrs=est is not None and bool(est.healthy),
-            rc=self.pilot.rc_fresh(now_s),
-            battery=self.battery is not None and not {Failsafe.BATTERY_LOW, Failsafe.BATTERY_CRITICAL} & self.failsafes.active,
-            prearm=self.health.prearm,  # the last verdict, replaced below only when it changes
-        )
-        self.health = health
-        prearm = not self.prearm_failures()
-        if prearm != self.health.prearm:
-            self.health = dataclasses.replace(health, prearm=prearm)
 
     def run(self, should_stop: Callable[[], bool], wait_s: float = 0.1) -> None:
         """Serve until ``should_stop()``: wait on the backend and the links, handle what arrives."""
@@ -610,12 +254,12 @@ class Vehicle:
 
     def release(self) -> None:
         """Let go of the links and backend without closing them (a reboot hands them on)."""
-        self.actuators = ActuatorCommand.safe()
-        self.backend.write(self.actuators, False)
+        self.state.actuators = ActuatorCommand.safe()
+        self.backend.write(self.state.actuators, False)
 
     def close(self) -> None:
         """Outputs safe, links closed."""
-        self.actuators = ActuatorCommand.safe()
+        self.state.actuators = ActuatorCommand.safe()
         self.router.close()
         self.backend.close()
 

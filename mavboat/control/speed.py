@@ -16,6 +16,7 @@ from dataclasses import dataclass
 from mavboat.control.pid import Pid, PidGains, PidTerms, SampleHold
 from mavboat.control.steering import SEED_SAMPLE_TIME_S
 from mavboat.params import ParamRegistry, ParamSpec, ParamType
+from mavboat.state import NavState
 
 PARAMS = (
     ParamSpec("CRUISE_SPEED", ParamType.REAL32, 1.67, 0.1, 5.0, "m/s", "Speed reached at CRUISE_THROTTLE (feed-forward)"),
@@ -61,9 +62,10 @@ class SpeedController:
     def reset(self) -> None:
         self._pid.reset()
 
-    def update(self, desired_m_s: float, speed_m_s: float, dt_s: float) -> SpeedOutput:
+    def update(self, desired_m_s: float, nav: NavState, dt_s: float, now_s: float) -> SpeedOutput:
         """Throttle to make good ``desired_m_s``; zero demand stops the motor outright."""
         self._pid.gains = self._gains()
+        speed_m_s = nav.ground_speed_m_s
         if desired_m_s <= 0.0:
             self._pid.reset()
             return SpeedOutput(0.0, self._pid.update(0.0, speed_m_s, 0.0, setpoint=0.0))
@@ -93,11 +95,14 @@ class SeedSpeedPid:
         self._pid.reset()
         self._sample.reset()
 
-    def update(self, desired_m_s: float, speed_m_s: float, now_s: float) -> SpeedOutput:
+    def update(self, desired_m_s: float, nav: NavState, dt_s: float, now_s: float) -> SpeedOutput:
+        """Recompute every 50 ms on the GPS speed; between samples the last output holds."""
         if not self._sample.due(now_s):
             return self._sample.held
         self._pid.gains = self._gains()
+        speed_m_s = nav.ground_speed_m_s
         if not self._params["SEED_SPD_ON"]:
+            self._pid.reset()  # the thesis wrote the fixed throttle straight to the ESC
             fixed = self._params["SEED_THR_FIX"] / 100.0
             terms = self._pid.update(0.0, speed_m_s, 0.0, feed_forward=fixed, setpoint=desired_m_s)
         else:

@@ -19,6 +19,7 @@ from dataclasses import dataclass
 from mission.geodesy import wrap_pi
 from mavboat.control.pid import Pid, PidGains, PidTerms, SampleHold
 from mavboat.params import ParamRegistry, ParamSpec, ParamType
+from mavboat.state import NavState
 
 RUDDER_MAX_RAD = math.radians(45.0)
 
@@ -67,16 +68,16 @@ class HeadingController:
             integral_limit=math.radians(p["STR_ANG_IMAX"]), derivative_on_measurement=True,
         )
 
-    def update(self, desired_rad: float, heading_rad: float, yaw_rate_rad_s: float, speed_m_s: float,
-               dt_s: float) -> SteeringOutput:
-        """Rudder for ``desired_rad`` from ``heading_rad``; damping from the measured yaw rate."""
+    def update(self, desired_rad: float, nav: NavState, dt_s: float, now_s: float) -> SteeringOutput:
+        """Rudder for ``desired_rad`` from the heading in ``nav``; damping from the measured yaw rate."""
         scale = 1.0
         if self._params["STR_SPD_SCALE"]:
             cruise = float(self._params["CRUISE_SPEED"])
-            scale = min(_MAX_GAIN_SCALE, (cruise / max(speed_m_s, _MIN_SCALING_SPEED_M_S)) ** 2)
+            scale = min(_MAX_GAIN_SCALE, (cruise / max(nav.ground_speed_m_s, _MIN_SCALING_SPEED_M_S)) ** 2)
         self._pid.gains = self._gains(scale)
+        heading_rad = nav.yaw_rad
         error = wrap_pi(desired_rad - heading_rad)
-        terms = self._pid.update(error, heading_rad, dt_s, setpoint=desired_rad, measurement_rate=yaw_rate_rad_s)
+        terms = self._pid.update(error, heading_rad, dt_s, setpoint=desired_rad, measurement_rate=nav.rates_rad_s[2])
         return SteeringOutput(terms.output / RUDDER_MAX_RAD, terms)
 
 
@@ -100,11 +101,12 @@ class SeedRudderPid:
         self._pid.reset()
         self._sample.reset()
 
-    def update(self, desired_rad: float, heading_rad: float, now_s: float) -> SteeringOutput:
+    def update(self, desired_rad: float, nav: NavState, dt_s: float, now_s: float) -> SteeringOutput:
         """Recompute every 50 ms; between samples the last output holds, as on the Arduino."""
         if not self._sample.due(now_s):
             return self._sample.held
         self._pid.gains = self._gains()
+        heading_rad = nav.yaw_rad
         error = wrap_pi(desired_rad - heading_rad)  # the seed's shortest-turn unwrapping by 360
         terms = self._pid.update(error, heading_rad, SEED_SAMPLE_TIME_S, setpoint=desired_rad)
         trim = math.radians(self._params["SEED_TRIM"])

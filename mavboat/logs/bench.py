@@ -50,10 +50,10 @@ def _sailing_vehicle(state_dir: Path, seconds: float) -> Vehicle:
         vehicle.on_events(events)
         sim.step(*commands_from_controls(wire.last_controls()))
 
-    while vehicle.prearm_failures() and sim.time_s < 30.0:
+    while vehicle.arming.prearm_failures() and sim.time_s < 30.0:
         step()
-    vehicle.arm()
-    vehicle.set_mode(ModeNumber.AUTO, "bench")
+    vehicle.arming.arm()
+    vehicle.modes.set_mode(ModeNumber.AUTO, "bench")
     end = sim.time_s + seconds
     while sim.time_s < end:
         step()

@@ -137,10 +137,11 @@ def state_row(vehicle: "Vehicle", now_s: float) -> list[float]:
 
     A list extended group by group (extending a tuple would copy the row at every group).
     """
-    mode = vehicle.mode
-    row = [now_s, int(mode.number), 1 if vehicle.armed else 0]
+    state, helm = vehicle.state, vehicle.helm
+    mode = state.mode
+    row = [now_s, int(mode.number), 1 if state.armed else 0]
 
-    nav = vehicle.nav
+    nav = state.nav
     if nav is None:
         row += _NO_NAV
     else:
@@ -149,7 +150,7 @@ def state_row(vehicle: "Vehicle", now_s: float) -> list[float]:
         row += (nav.lat_deg, nav.lon_deg, vel[0], vel[1], nav.roll_rad, nav.pitch_rad, nav.yaw_rad,
                 rates[0], rates[1], rates[2], 1 if nav.attitude_ok else 0, 1 if nav.position_ok else 0)
 
-    attitude = vehicle.estimator.attitude
+    attitude = vehicle.algorithms.estimator.attitude
     if attitude is None:
         row += _NO_ATTITUDE
     else:
@@ -158,7 +159,7 @@ def state_row(vehicle: "Vehicle", now_s: float) -> list[float]:
         row += (float(bias[0]), float(bias[1]), float(bias[2]), float(variance[0]), float(variance[1]),
                 float(variance[2]), 1 if attitude.mag_accepted else 0)
 
-    gps = vehicle.gps
+    gps = state.gps
     if gps is None:
         row += (0, 0, _NAN, _NAN)
     else:
@@ -166,23 +167,23 @@ def state_row(vehicle: "Vehicle", now_s: float) -> list[float]:
 
     row += _leg_values(vehicle)
 
-    guidance = vehicle.guidance
+    guidance = helm.guidance
     row += _NO_GUIDANCE if guidance is None else (
         guidance.heading_rad, guidance.speed_m_s, guidance.distance_m, guidance.cross_track_m, guidance.bearing_rad)
 
-    setpoint = vehicle.setpoint
+    setpoint = helm.setpoint
     row += (_none_nan(setpoint.heading_rad), _none_nan(setpoint.speed_m_s), _none_nan(setpoint.rudder),
             _none_nan(setpoint.throttle))
 
-    for terms in (vehicle.steering_terms, vehicle.speed_terms):
+    for terms in (helm.steering_terms, helm.speed_terms):
         row += _NO_TERMS if terms is None else (
             terms.setpoint, terms.measurement, terms.error, terms.p, terms.i, terms.d, terms.ff, terms.output,
             1 if terms.saturated else 0)
 
-    actuators = vehicle.actuators
+    actuators = state.actuators
     row += (actuators.rudder, actuators.throttle)
 
-    battery = vehicle.battery
+    battery = state.battery
     row += _NO_BATTERY if battery is None else (
         battery.voltage_v, battery.current_a, battery.consumed_mah, _none_nan(battery.remaining))
     return row
@@ -190,11 +191,11 @@ def state_row(vehicle: "Vehicle", now_s: float) -> list[float]:
 
 def _leg_values(vehicle: "Vehicle") -> tuple[float, ...]:
     """Home, mission_seq, then the leg being followed: AUTO's from the sequencer, RTL's and GUIDED's their own."""
-    home = vehicle.home
+    home = vehicle.state.home
     home_values = (_NAN, _NAN) if home is None else (home.lat_deg, home.lon_deg)
     last = vehicle.missions.last
     mission_seq = last.current_seq if last is not None else -1
-    mode = vehicle.mode
+    mode = vehicle.state.mode
     if mode.number == ModeNumber.AUTO:
         leg = last.leg if last is not None else None
         hold = last.hold_remaining_s if last is not None else None

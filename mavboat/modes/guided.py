@@ -4,17 +4,12 @@ a "go here" MISSION_ITEM), then keep station; with no target yet, keep station w
 from __future__ import annotations
 
 import math
-from typing import TYPE_CHECKING
-
 from mission.geodesy import GeoPoint
 from mission.legs import Leg
 from mavboat.mavlink import mavlink
-from mavboat.modes.base import Mode, ModeNumber
+from mavboat.modes.base import Mode, ModeContext, ModeNumber
 from mavboat.navigation.station import DRIFT, StationKeeper
 from mavboat.state import Setpoint
-
-if TYPE_CHECKING:
-    from mavboat.vehicle import Vehicle
 
 
 class GuidedMode(Mode):
@@ -24,45 +19,46 @@ class GuidedMode(Mode):
     needs_position = True
     autonomous = True
 
-    def __init__(self) -> None:
+    def __init__(self, ctx: ModeContext) -> None:
+        super().__init__(ctx)
         self.station = StationKeeper()
         self.leg: Leg | None = None
         self.arrived = False
         self.hold_at: GeoPoint | None = None
 
-    def enter(self, vehicle: "Vehicle", now_s: float) -> str | None:
-        refusal = super().enter(vehicle, now_s)
+    def enter(self, now_s: float) -> str | None:
+        refusal = super().enter(now_s)
         if refusal:
             return refusal
         self.station.reset()
         self.leg = None
         self.arrived = False
-        self.hold_at = GeoPoint(vehicle.nav.lat_deg, vehicle.nav.lon_deg)
+        self.hold_at = GeoPoint(self.ctx.state.nav.lat_deg, self.ctx.state.nav.lon_deg)
         return None
 
-    def go_to(self, vehicle: "Vehicle", lat_deg: float, lon_deg: float, speed_m_s: float | None) -> None:
+    def go_to(self, lat_deg: float, lon_deg: float, speed_m_s: float | None) -> None:
         """Sail to the point from where the boat is now."""
-        speed = speed_m_s if speed_m_s and speed_m_s > 0 else float(vehicle.params["WP_SPEED"])
+        speed = speed_m_s if speed_m_s and speed_m_s > 0 else float(self.ctx.params["WP_SPEED"])
         self.leg = Leg(
             seq=0, command=mavlink.MAV_CMD_NAV_WAYPOINT,
-            origin=GeoPoint(vehicle.nav.lat_deg, vehicle.nav.lon_deg), target=GeoPoint(lat_deg, lon_deg),
-            acceptance_radius_m=float(vehicle.params["WP_RADIUS"]), hold_time_s=math.inf, speed_m_s=speed,
+            origin=GeoPoint(self.ctx.state.nav.lat_deg, self.ctx.state.nav.lon_deg), target=GeoPoint(lat_deg, lon_deg),
+            acceptance_radius_m=float(self.ctx.params["WP_RADIUS"]), hold_time_s=math.inf, speed_m_s=speed,
         )
         self.arrived = False
         self.station.reset()
-        vehicle.navigator.reset()
+        self.ctx.helm.navigator.reset()
 
-    def update(self, vehicle: "Vehicle", now_s: float) -> Setpoint:
-        nav = vehicle.nav
+    def update(self, now_s: float) -> Setpoint:
+        nav = self.ctx.state.nav
         if not nav.position_ok:
             return DRIFT
         if self.leg is None:
-            return self.station.setpoint(self.hold_at.lat_deg, self.hold_at.lon_deg, nav, vehicle.params)
-        if not self.arrived and vehicle.navigator.reached(self.leg, GeoPoint(nav.lat_deg, nav.lon_deg)):
+            return self.station.setpoint(self.hold_at.lat_deg, self.hold_at.lon_deg, nav, self.ctx.params)
+        if not self.arrived and self.ctx.helm.navigator.reached(self.leg, GeoPoint(nav.lat_deg, nav.lon_deg)):
             self.arrived = True
-            vehicle.router.broadcast(mavlink.MAVLink_mission_item_reached_message(0))
-            vehicle.status.info("Reached destination")
+            self.ctx.broadcast(mavlink.MAVLink_mission_item_reached_message(0))
+            self.ctx.status.info("Reached destination")
         if self.arrived:
-            return self.station.setpoint(self.leg.target.lat_deg, self.leg.target.lon_deg, nav, vehicle.params)
-        guidance = vehicle.guide(self.leg)
+            return self.station.setpoint(self.leg.target.lat_deg, self.leg.target.lon_deg, nav, self.ctx.params)
+        guidance = self.ctx.helm.guide(self.leg)
         return Setpoint(heading_rad=guidance.heading_rad, speed_m_s=guidance.speed_m_s)

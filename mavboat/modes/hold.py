@@ -2,13 +2,9 @@
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING
-
 from mavboat.modes.base import Mode, ModeNumber
 from mavboat.state import Setpoint
 
-if TYPE_CHECKING:
-    from mavboat.vehicle import Vehicle
 
 _STOPPED = Setpoint(rudder=0.0, throttle=0.0)
 
@@ -18,5 +14,5 @@ class HoldMode(Mode):
 
     number = ModeNumber.HOLD
 
-    def update(self, vehicle: "Vehicle", now_s: float) -> Setpoint:
+    def update(self, now_s: float) -> Setpoint:
         return _STOPPED

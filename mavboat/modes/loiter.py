@@ -2,14 +2,9 @@
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING
-
-from mavboat.modes.base import Mode, ModeNumber
+from mavboat.modes.base import Mode, ModeContext, ModeNumber
 from mavboat.navigation.station import StationKeeper
 from mavboat.state import Home, Setpoint
-
-if TYPE_CHECKING:
-    from mavboat.vehicle import Vehicle
 
 
 class LoiterMode(Mode):
@@ -19,17 +14,18 @@ class LoiterMode(Mode):
     needs_position = True
     autonomous = True
 
-    def __init__(self) -> None:
+    def __init__(self, ctx: ModeContext) -> None:
+        super().__init__(ctx)
         self.station = StationKeeper()
         self.target: Home | None = None
 
-    def enter(self, vehicle: "Vehicle", now_s: float) -> str | None:
-        refusal = super().enter(vehicle, now_s)
+    def enter(self, now_s: float) -> str | None:
+        refusal = super().enter(now_s)
         if refusal:
             return refusal
         self.station.reset()
-        self.target = Home(vehicle.nav.lat_deg, vehicle.nav.lon_deg, vehicle.nav.alt_m)
+        self.target = Home(self.ctx.state.nav.lat_deg, self.ctx.state.nav.lon_deg, self.ctx.state.nav.alt_m)
         return None
 
-    def update(self, vehicle: "Vehicle", now_s: float) -> Setpoint:
-        return self.station.setpoint(self.target.lat_deg, self.target.lon_deg, vehicle.nav, vehicle.params)
+    def update(self, now_s: float) -> Setpoint:
+        return self.station.setpoint(self.target.lat_deg, self.target.lon_deg, self.ctx.state.nav, self.ctx.params)

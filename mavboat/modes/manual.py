@@ -2,13 +2,8 @@
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING
-
 from mavboat.modes.base import Mode, ModeNumber
 from mavboat.state import Setpoint
-
-if TYPE_CHECKING:
-    from mavboat.vehicle import Vehicle
 
 
 class ManualMode(Mode):
@@ -17,6 +12,6 @@ class ManualMode(Mode):
     number = ModeNumber.MANUAL
     uses_pilot_input = True
 
-    def update(self, vehicle: "Vehicle", now_s: float) -> Setpoint:
-        sticks = vehicle.pilot.sticks(now_s)
+    def update(self, now_s: float) -> Setpoint:
+        sticks = self.ctx.pilot.sticks(now_s)
         return Setpoint(rudder=sticks.steering, throttle=sticks.throttle)

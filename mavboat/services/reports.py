@@ -3,15 +3,19 @@
 from __future__ import annotations
 
 import math
-from typing import TYPE_CHECKING
+from collections.abc import Callable
+from dataclasses import dataclass
 
+from mavboat.clock import Clock
+from mavboat.failsafe import Failsafes
+from mavboat.link.router import Router
 from mavboat.mavlink import mavlink
-from mavboat.pilot import PWM_CENTRE_US, PWM_HALF_RANGE_US
+from mavboat.navigation.base import Guidance
+from mavboat.params import ParamRegistry
+from mavboat.pilot import PWM_CENTRE_US, PWM_HALF_RANGE_US, PilotInput
 from mavboat.services.telemetry import Telemetry, cdeg_0_360, version_word
 from mavboat.state import ActuatorCommand
-
-if TYPE_CHECKING:
-    from mavboat.vehicle import Vehicle
+from mavboat.vehicle_state import VehicleState
 
 S = mavlink  # short alias for the sensor bit names below
 
@@ -31,6 +35,58 @@ _INT16_MAX = 32767
 _UINT16_MAX = 65535
 
 
+@dataclass(frozen=True)
+class ReportContext:
+    """What the reports read: nothing here changes the ctx."""
+
+    state: VehicleState
+    params: ParamRegistry
+    clock: Clock
+    router: Router
+    pilot: PilotInput
+    failsafes: Failsafes
+    uid: int
+    """The 64-bit unique id in AUTOPILOT_VERSION."""
+    unix_time_s: Callable[[], float]
+    loop_load_permille: Callable[[], float]
+
+
+def heartbeat_message(state: VehicleState, failsafe_active: bool) -> mavlink.MAVLink_message:
+    """HEARTBEAT as ArduPilot Rover fills it for a boat."""
+    mode = state.mode
+    base_mode = mavlink.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED
+    if state.armed:
+        base_mode |= mavlink.MAV_MODE_FLAG_SAFETY_ARMED
+    if mode.uses_pilot_input:
+        base_mode |= mavlink.MAV_MODE_FLAG_MANUAL_INPUT_ENABLED
+    if mode.autonomous:
+        base_mode |= mavlink.MAV_MODE_FLAG_GUIDED_ENABLED | mavlink.MAV_MODE_FLAG_AUTO_ENABLED
+    if failsafe_active:
+        system_status = mavlink.MAV_STATE_CRITICAL
+    elif state.nav is None:
+        system_status = mavlink.MAV_STATE_BOOT
+    elif state.armed:
+        system_status = mavlink.MAV_STATE_ACTIVE
+    else:
+        system_status = mavlink.MAV_STATE_STANDBY
+    return mavlink.MAVLink_heartbeat_message(
+        mavlink.MAV_TYPE_SURFACE_BOAT, mavlink.MAV_AUTOPILOT_ARDUPILOTMEGA, base_mode,
+        int(mode.number), system_status, 3,
+    )
+
+
+def nav_controller_output(state: VehicleState, guidance: Guidance | None) -> mavlink.MAVLink_message | None:
+    """NAV_CONTROLLER_OUTPUT from the last guidance step (None when no leg is being followed)."""
+    nav = state.nav
+    if guidance is None or nav is None:
+        return None
+    return mavlink.MAVLink_nav_controller_output_message(
+        math.degrees(nav.roll_rad), math.degrees(nav.pitch_rad), int(round(math.degrees(guidance.heading_rad))),
+        int(round(math.degrees(guidance.bearing_rad))), min(int(guidance.distance_m), 65535), 0.0, 0.0,
+        0.0 if math.isnan(guidance.cross_track_m) else guidance.cross_track_m,
+    )
+
+
 def servo_pwm(command: ActuatorCommand) -> list[int]:
     """Servo pulses 1..16: steering on 1, throttle on 3 (1500 us = stopped, 2000 = full)."""
     pwm = [0] * 16
@@ -42,9 +98,9 @@ def servo_pwm(command: ActuatorCommand) -> list[int]:
     return pwm
 
 
-def sensor_bits(vehicle: "Vehicle") -> tuple[int, int, int]:
+def sensor_bits(ctx: ReportContext) -> tuple[int, int, int]:
     """SYS_STATUS onboard_control_sensors present, enabled and health."""
-    health = vehicle.health
+    health = ctx.state.health
     present = (
         S.MAV_SYS_STATUS_SENSOR_3D_GYRO
         | S.MAV_SYS_STATUS_SENSOR_3D_ACCEL
@@ -70,40 +126,41 @@ def sensor_bits(vehicle: "Vehicle") -> tuple[int, int, int]:
     ):
         if ok:
             healthy |= bit
-    if vehicle.params["FENCE_ENABLE"]:
+    if ctx.params["FENCE_ENABLE"]:
         present |= S.MAV_SYS_STATUS_GEOFENCE
-        if not vehicle.fence_alarm:
+        if not ctx.failsafes.fence_alarm:
             healthy |= S.MAV_SYS_STATUS_GEOFENCE
     enabled = present
     return present, enabled, healthy
 
 
-def register_reports(telemetry: Telemetry, vehicle: "Vehicle") -> None:
+def register_reports(telemetry: Telemetry, ctx: ReportContext) -> None:
     """Give ``telemetry`` a builder for every message the boat reports."""
+    state = ctx.state
 
     def boot_ms() -> int:
-        return round(vehicle.clock.now_s() * 1000) & 0xFFFFFFFF
+        return round(ctx.clock.now_s() * 1000) & 0xFFFFFFFF
 
     def heartbeat():
-        return vehicle.heartbeat_message()
+        return heartbeat_message(state, bool(ctx.failsafes.active))
 
     def sys_status():
-        present, enabled, healthy = sensor_bits(vehicle)
-        battery = vehicle.battery
+        present, enabled, healthy = sensor_bits(ctx)
+        battery = state.battery
         voltage_mv = int(battery.voltage_v * 1000) if battery and math.isfinite(battery.voltage_v) else _UINT16_MAX
         current_ca = int(battery.current_a * 100) if battery and math.isfinite(battery.current_a) else -1
         remaining = int(round(battery.remaining * 100)) if battery and battery.remaining is not None else -1
-        errors = sum(ep.stats.bad for ep in vehicle.router.endpoints)
+        errors = sum(ep.stats.bad for ep in ctx.router.endpoints)
         return mavlink.MAVLink_sys_status_message(
-            present, enabled, healthy, int(vehicle.loop_load_permille()), voltage_mv, current_ca, remaining,
+            present, enabled, healthy, int(ctx.loop_load_permille()), voltage_mv, current_ca, remaining,
             0, min(errors, _UINT16_MAX), 0, 0, 0, 0, 0,
         )
 
     def global_position_int():
-        nav = vehicle.nav
+        nav = state.nav
         if nav is None or not nav.position_ok:
             return None
-        home_alt = vehicle.home.alt_m if vehicle.home else nav.alt_m
+        home_alt = state.home.alt_m if state.home else nav.alt_m
         return mavlink.MAVLink_global_position_int_message(
             boot_ms(), int(round(nav.lat_deg * 1e7)), int(round(nav.lon_deg * 1e7)),
             int(round(nav.alt_m * 1000)), int(round((nav.alt_m - home_alt) * 1000)),
@@ -112,7 +169,7 @@ def register_reports(telemetry: Telemetry, vehicle: "Vehicle") -> None:
         )
 
     def attitude():
-        nav = vehicle.nav
+        nav = state.nav
         if nav is None:
             return None
         return mavlink.MAVLink_attitude_message(
@@ -120,10 +177,10 @@ def register_reports(telemetry: Telemetry, vehicle: "Vehicle") -> None:
         )
 
     def gps_raw_int():
-        gps = vehicle.gps
+        gps = state.gps
         if gps is None:
             return mavlink.MAVLink_gps_raw_int_message(
-                round(vehicle.clock.now_s() * 1e6), mavlink.GPS_FIX_TYPE_NO_GPS, 0, 0, 0,
+                round(ctx.clock.now_s() * 1e6), mavlink.GPS_FIX_TYPE_NO_GPS, 0, 0, 0,
                 _UINT16_MAX, _UINT16_MAX, _UINT16_MAX, _UINT16_MAX, 0,
             )
         speed = gps.ground_speed_m_s
@@ -136,17 +193,17 @@ def register_reports(telemetry: Telemetry, vehicle: "Vehicle") -> None:
         )
 
     def vfr_hud():
-        nav = vehicle.nav
+        nav = state.nav
         if nav is None:
             return None
         speed = nav.ground_speed_m_s
         heading_deg = cdeg_0_360(nav.yaw_rad) // 100
         return mavlink.MAVLink_vfr_hud_message(
-            speed, speed, heading_deg, int(round(vehicle.actuators.throttle * 100)), nav.alt_m, -nav.vel_ned_m_s[2]
+            speed, speed, heading_deg, int(round(state.actuators.throttle * 100)), nav.alt_m, -nav.vel_ned_m_s[2]
         )
 
     def battery_status():
-        battery = vehicle.battery
+        battery = state.battery
         if battery is None:
             return None
         known = math.isfinite(battery.voltage_v)
@@ -160,35 +217,35 @@ def register_reports(telemetry: Telemetry, vehicle: "Vehicle") -> None:
         )
 
     def extended_sys_state():
-        landed = mavlink.MAV_LANDED_STATE_IN_AIR if vehicle.armed else mavlink.MAV_LANDED_STATE_ON_GROUND
+        landed = mavlink.MAV_LANDED_STATE_IN_AIR if state.armed else mavlink.MAV_LANDED_STATE_ON_GROUND
         return mavlink.MAVLink_extended_sys_state_message(mavlink.MAV_VTOL_STATE_UNDEFINED, landed)
 
     def servo_output_raw():
-        pwm = servo_pwm(vehicle.actuators)
-        return mavlink.MAVLink_servo_output_raw_message(round(vehicle.clock.now_s() * 1e6) & 0xFFFFFFFF, 0, *pwm)
+        pwm = servo_pwm(state.actuators)
+        return mavlink.MAVLink_servo_output_raw_message(round(ctx.clock.now_s() * 1e6) & 0xFFFFFFFF, 0, *pwm)
 
     def rc_channels():
-        rc = vehicle.pilot.rc
+        rc = ctx.pilot.rc
         if rc is None:
             return None
         channels = list(rc.channels_us[:18]) + [_UINT16_MAX] * (18 - min(len(rc.channels_us), 18))
         return mavlink.MAVLink_rc_channels_message(boot_ms(), len(rc.channels_us), *channels, rc.rssi)
 
     def system_time():
-        return mavlink.MAVLink_system_time_message(int(vehicle.unix_time_s() * 1e6), boot_ms())
+        return mavlink.MAVLink_system_time_message(int(ctx.unix_time_s() * 1e6), boot_ms())
 
     def home_position():
-        home = vehicle.home
+        home = state.home
         if home is None:
             return None
         return mavlink.MAVLink_home_position_message(
             int(round(home.lat_deg * 1e7)), int(round(home.lon_deg * 1e7)), int(round(home.alt_m * 1000)),
-            0.0, 0.0, 0.0, [1.0, 0.0, 0.0, 0.0], 0.0, 0.0, 0.0, round(vehicle.clock.now_s() * 1e6),
+            0.0, 0.0, 0.0, [1.0, 0.0, 0.0, 0.0], 0.0, 0.0, 0.0, round(ctx.clock.now_s() * 1e6),
         )
 
     def autopilot_version():
         return mavlink.MAVLink_autopilot_version_message(
-            CAPABILITIES, version_word(), 0, 0, 0, b"\0" * 8, b"\0" * 8, b"\0" * 8, 0, 0, vehicle.uid, b"\0" * 18,
+            CAPABILITIES, version_word(), 0, 0, 0, b"\0" * 8, b"\0" * 8, b"\0" * 8, 0, 0, ctx.uid, b"\0" * 18,
         )
 
     for name, builder in (

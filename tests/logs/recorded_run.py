@@ -20,7 +20,7 @@ from mavboat.mavlink import mavlink
 from mavboat.modes import ModeNumber
 from sitl.hil import SITL_COMPONENT_ID, TRUTH_PERIOD_STEPS, truth_messages
 from sitl.tlog import LINK_HIL, LINK_TRUTH, LINK_VEHICLE, SimulatorLog
-from tests.closed_loop import ClosedLoop
+from mavboat.closed_loop import ClosedLoop
 
 GCS_HEARTBEAT_STEPS = 100
 """A ground-station HEARTBEAT every second of simulated time, as a ground station sends them."""
@@ -69,7 +69,7 @@ def upload_mission(loop: ClosedLoop, mission: Mission) -> None:
 
 def sail_recorded(tmp_path: Path, cycles: int = 1, limit_s: float = 400.0) -> RecordedRun:
     """Sail the Lake Vicchio diamond ``cycles`` times (then home), recording into ``tmp_path/run``."""
-    loop = ClosedLoop(tmp_path / "state")
+    loop = ClosedLoop(tmp_path / "state", frame_steps=1)  # a state row at every 10 ms step
     folder = tmp_path / "run"
     folder.mkdir()
     vehicle = loop.vehicle
@@ -91,13 +91,13 @@ def sail_recorded(tmp_path: Path, cycles: int = 1, limit_s: float = 400.0) -> Re
         observed.time_s.append(now_s)
         observed.position.append(GeoPoint(truth.lat_deg, truth.lon_deg))
         observed.yaw_rad.append(truth.yaw_rad)
-        observed.estimated_yaw_rad.append(v.nav.yaw_rad if v.nav is not None else float("nan"))
-        if v.mode.number == ModeNumber.AUTO:
+        observed.estimated_yaw_rad.append(v.state.nav.yaw_rad if v.state.nav is not None else float("nan"))
+        if v.state.mode.number == ModeNumber.AUTO:
             leg = v.missions.last.leg if v.missions.last else None
         else:
-            leg = getattr(v.mode, "leg", None)
+            leg = getattr(v.state.mode, "leg", None)
         observed.leg.append(leg)
-        observed.following.append(v.guidance is not None)
+        observed.following.append(v.helm.guidance is not None)
         observed.energy_j.append(loop.sim.battery().energy_consumed_j)
 
     vehicle.recorders.append(observe)
@@ -134,8 +134,8 @@ def sail_recorded(tmp_path: Path, cycles: int = 1, limit_s: float = 400.0) -> Re
         loop.wait_ready()
         loop.run(2.0)
         loop.arm()
-        assert vehicle.set_mode(ModeNumber.AUTO, "test") is None
-        loop.run(limit_s, until=lambda l: l.vehicle.mode.number != ModeNumber.AUTO)
+        assert vehicle.modes.set_mode(ModeNumber.AUTO, "test") is None
+        loop.run(limit_s, until=lambda l: l.vehicle.state.mode.number != ModeNumber.AUTO)
         loop.run(3.0)
     finally:
         recorder.close()

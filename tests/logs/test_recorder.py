@@ -10,7 +10,7 @@ from mavboat.clock import SimClock
 from mavboat.logs.progress import ProgressBar
 from mavboat.logs.state_columns import STATE_COLUMNS, state_row
 from mavboat.logs.truth import euler_from_quaternion
-from tests.closed_loop import ClosedLoop
+from mavboat.closed_loop import ClosedLoop
 
 NAMES = [c.name for c in STATE_COLUMNS]
 
@@ -27,10 +27,10 @@ def test_column_names_are_unique_and_every_row_has_one_value_each(tmp_path):
         row = dict(zip(NAMES, state_row(vehicle, now), strict=True))
     finally:
         loop.close()
-    assert row["time_s"] == now and row["mode"] == vehicle.mode.number
-    assert row["est_yaw_rad"] == vehicle.nav.yaw_rad and row["est_lat_deg"] == vehicle.nav.lat_deg
-    assert row["est_yaw_var_rad2"] == float(vehicle.estimator.attitude.angle_variances_rad2[2])
-    assert row["batt_voltage_v"] == vehicle.battery.voltage_v and row["home_lat_deg"] == vehicle.home.lat_deg
+    assert row["time_s"] == now and row["mode"] == vehicle.state.mode.number
+    assert row["est_yaw_rad"] == vehicle.state.nav.yaw_rad and row["est_lat_deg"] == vehicle.state.nav.lat_deg
+    assert row["est_yaw_var_rad2"] == float(vehicle.algorithms.estimator.attitude.angle_variances_rad2[2])
+    assert row["batt_voltage_v"] == vehicle.state.battery.voltage_v and row["home_lat_deg"] == vehicle.state.home.lat_deg
     assert not any(name.startswith("truth_") for name in NAMES)  # the vehicle never sees the truth
     integer_columns = [c.name for c in STATE_COLUMNS if c.dtype in ("|u1", "<i2")]
     assert all(math.isfinite(row[name]) for name in integer_columns)

@@ -49,12 +49,13 @@ def level_imu(time_s: float, heading_rad: float = 0.0) -> ImuSample:
 class Bench:
     """A vehicle, its clock and a ground station talking to it over UDP on 127.0.0.1."""
 
-    def __init__(self, state_dir, gps: bool = True, rc: bool = False) -> None:
+    def __init__(self, state_dir, gps: bool = True, rc: bool = False, link_clock=None) -> None:
         self.clock = SimClock()
+        self.link_clock = link_clock
         self.backend = FakeBackend()
         endpoint = Endpoint.open("udpin:127.0.0.1:0", 1, 1, 0, allow_any_port=True)
         self.router = Router([endpoint], 1, 1)
-        self.vehicle = Vehicle(VehicleConfig(state_dir=state_dir), self.clock, self.backend, self.router)
+        self.vehicle = Vehicle(VehicleConfig(state_dir=state_dir), self.clock, self.backend, self.router, link_clock)
         self.gcs = mavutil.mavlink_connection(
             f"udpout:127.0.0.1:{endpoint.local_port}", source_system=255, source_component=190, dialect=DIALECT
         )

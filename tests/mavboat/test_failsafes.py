@@ -11,7 +11,7 @@ from mavboat.failsafe import Failsafe
 from mavboat.mavlink import mavlink
 from mavboat.modes import ModeNumber
 from sitl.scenario import parse_scenario
-from tests.closed_loop import ClosedLoop
+from mavboat.closed_loop import ClosedLoop
 from tests.mavboat.test_mission_sail import EXAMPLE
 
 
@@ -19,13 +19,13 @@ def start_mission(loop: ClosedLoop) -> None:
     loop.vehicle.mission_service.replace(load_mission_file(EXAMPLE).mission)
     loop.wait_ready()
     loop.arm()
-    assert loop.vehicle.set_mode(ModeNumber.AUTO, "test") is None
+    assert loop.vehicle.modes.set_mode(ModeNumber.AUTO, "test") is None
 
 
 def mode_change_time(loop: ClosedLoop, mode: ModeNumber, limit_s: float) -> float | None:
     start = loop.sim.time_s
-    loop.run(limit_s, until=lambda l: l.vehicle.mode.number == mode)
-    return loop.sim.time_s - start if loop.vehicle.mode.number == mode else None
+    loop.run(limit_s, until=lambda l: l.vehicle.state.mode.number == mode)
+    return loop.sim.time_s - start if loop.vehicle.state.mode.number == mode else None
 
 
 def test_gcs_link_loss_sends_the_boat_home_within_the_timeout_and_does_not_resume(tmp_path):
@@ -41,15 +41,15 @@ def test_gcs_link_loss_sends_the_boat_home_within_the_timeout_and_does_not_resum
         timeout = loop.vehicle.params["FS_GCS_TIMEOUT"]
         delay = loop.sim.time_s - lost_at
         assert timeout < delay <= timeout + 1.0
-        assert loop.vehicle.failsafe_active
+        assert loop.vehicle.failsafes.active
         assert any("GCS Failsafe: RTL" in t for t in loop.texts())
         loop.gcs_heartbeat()  # the link comes back
         loop.run(1.0)
-        assert not loop.vehicle.failsafe_active
-        assert loop.vehicle.mode.number == ModeNumber.RTL  # still going home, not back to the mission
-        loop.run(120.0, until=lambda l: l.vehicle.mode.arrived)
+        assert not loop.vehicle.failsafes.active
+        assert loop.vehicle.state.mode.number == ModeNumber.RTL  # still going home, not back to the mission
+        loop.run(120.0, until=lambda l: l.vehicle.state.mode.arrived)
         truth = loop.sim.truth()
-        home = loop.vehicle.home
+        home = loop.vehicle.state.home
         assert distance_m(GeoPoint(truth.lat_deg, truth.lon_deg), GeoPoint(home.lat_deg, home.lon_deg)) < 5.0
     finally:
         loop.close()
@@ -60,7 +60,7 @@ def test_no_link_failsafe_before_any_ground_station_was_heard(tmp_path):
     try:
         start_mission(loop)
         loop.run(30.0)
-        assert loop.vehicle.mode.number == ModeNumber.AUTO
+        assert loop.vehicle.state.mode.number == ModeNumber.AUTO
     finally:
         loop.close()
 
@@ -71,12 +71,12 @@ def test_gps_loss_stops_the_motor_within_one_second(tmp_path):
     try:
         start_mission(loop)
         loop.run(30.0 - loop.sim.time_s)
-        assert loop.vehicle.actuators.throttle > 0.1
-        loop.run(1.0, until=lambda l: l.vehicle.actuators.throttle == 0.0)
-        assert loop.vehicle.actuators.throttle == 0.0
+        assert loop.vehicle.state.actuators.throttle > 0.1
+        loop.run(1.0, until=lambda l: l.vehicle.state.actuators.throttle == 0.0)
+        assert loop.vehicle.state.actuators.throttle == 0.0
         assert loop.sim.time_s - 30.0 <= 1.0
         loop.run(0.5)
-        assert loop.vehicle.mode.number == ModeNumber.HOLD
+        assert loop.vehicle.state.mode.number == ModeNumber.HOLD
         assert Failsafe.GPS in loop.vehicle.failsafes.active
         assert any("GPS Failsafe: HOLD" in t for t in loop.texts())
     finally:
@@ -90,12 +90,12 @@ def test_draining_the_battery_brings_the_boat_home_then_holds_at_critical(tmp_pa
     try:
         start_mission(loop)
         elapsed = mode_change_time(loop, ModeNumber.RTL, 120.0)
-        assert elapsed is not None, loop.vehicle.battery
+        assert elapsed is not None, loop.vehicle.state.battery
         assert Failsafe.BATTERY_LOW in loop.vehicle.failsafes.active
-        assert loop.vehicle.battery.voltage_v < loop.vehicle.params["BATT_LOW_VOLT"] + 0.5
+        assert loop.vehicle.state.battery.voltage_v < loop.vehicle.params["BATT_LOW_VOLT"] + 0.5
         assert any("Battery low Failsafe: RTL" in t for t in loop.texts())
         # the pack is now below a critical threshold set just under its voltage: HOLD where it is
-        loop.vehicle.params.set("BATT_CRT_VOLT", loop.vehicle.battery.voltage_v + 0.2)
+        loop.vehicle.params.set("BATT_CRT_VOLT", loop.vehicle.state.battery.voltage_v + 0.2)
         held = mode_change_time(loop, ModeNumber.HOLD, 30.0)
         assert held is not None and Failsafe.BATTERY_CRITICAL in loop.vehicle.failsafes.active
         assert held >= loop.vehicle.params["BATT_LOW_TIMER"]  # a sustained reading, not one sag
@@ -122,7 +122,7 @@ def test_auto_with_a_waypoint_outside_the_fence_is_refused(tmp_path):
         loop.vehicle.mission_service.replace(fence_square(10.0))
         loop.wait_ready()
         loop.arm()
-        refusal = loop.vehicle.set_mode(ModeNumber.AUTO, "test")
+        refusal = loop.vehicle.modes.set_mode(ModeNumber.AUTO, "test")
         assert refusal is not None and "outside the fence" in refusal
     finally:
         loop.close()
@@ -138,7 +138,7 @@ def test_fence_breach_sends_the_boat_home(tmp_path):
         assert elapsed is not None
         assert Failsafe.FENCE in loop.vehicle.failsafes.active
         truth = loop.sim.truth()
-        home = loop.vehicle.home
+        home = loop.vehicle.state.home
         out = distance_m(GeoPoint(truth.lat_deg, truth.lon_deg), GeoPoint(home.lat_deg, home.lon_deg))
         assert 12.0 < out < 12.0 + loop.vehicle.params["FENCE_MARGIN"] + 4.0
         assert any("Fence Failsafe: RTL" in t for t in loop.texts())
@@ -165,7 +165,7 @@ def test_rc_loss_in_manual_sends_the_boat_home(tmp_path):
     try:
         loop.wait_ready()
         loop.arm()
-        assert loop.vehicle.mode.number == ModeNumber.MANUAL
+        assert loop.vehicle.state.mode.number == ModeNumber.MANUAL
         elapsed = mode_change_time(loop, ModeNumber.RTL, 30.0)
         assert elapsed is not None
         assert 15.0 + loop.vehicle.params["FS_TIMEOUT"] < loop.sim.time_s <= 15.0 + loop.vehicle.params["FS_TIMEOUT"] + 1.0

@@ -4,7 +4,7 @@ import math
 
 from mavboat.modes import ModeNumber
 from mission.lake_vicchio import lake_vicchio_mission
-from tests.closed_loop import ClosedLoop
+from mavboat.closed_loop import ClosedLoop
 
 _M_PER_DEG = 111_320.0  # near enough over a lake, for distances between two tracks
 
@@ -17,7 +17,7 @@ def _control_times(loop: ClosedLoop) -> list[float]:
 
 def _count_imu_samples(loop: ClosedLoop) -> list[float]:
     seen: list[float] = []
-    estimator = loop.vehicle.estimator
+    estimator = loop.vehicle.algorithms.estimator
     take = estimator.on_imu
 
     def counted(sample):
@@ -57,7 +57,7 @@ def _sail(tmp_path, frame_steps: int, seconds: float) -> list[tuple[float, float
     loop.vehicle.mission_service.replace(lake_vicchio_mission())
     loop.wait_ready()
     loop.arm()
-    assert loop.vehicle.set_mode(ModeNumber.AUTO, "test") is None
+    assert loop.vehicle.modes.set_mode(ModeNumber.AUTO, "test") is None
     track: list[tuple[float, float]] = []
 
     def observe(each: ClosedLoop) -> None:

@@ -9,7 +9,7 @@ from mission.files import load_mission_file
 from mission.geodesy import GeoPoint, distance_m
 from mission.items import MissionType
 from mavboat.modes import ModeNumber
-from tests.closed_loop import ClosedLoop
+from mavboat.closed_loop import ClosedLoop
 
 EXAMPLE = os.path.join(os.path.dirname(__file__), "..", "..", "mission", "examples", "lake_vicchio.waypoints")
 
@@ -21,21 +21,16 @@ class Recorder:
         self.loop = loop
         self.texts: list[tuple[float, str]] = []
         self.reached: list[tuple[float, int, GeoPoint]] = []
-        send_text = loop.vehicle.status.send
-        broadcast = loop.vehicle.router.broadcast
+        loop.vehicle.router.taps.append(self._on_message)
 
-        def on_text(severity, text):
-            self.texts.append((loop.sim.time_s, text))
-            send_text(severity, text)
-
-        def on_broadcast(msg):
-            if msg.get_type() == "MISSION_ITEM_REACHED":
-                truth = loop.sim.truth()
-                self.reached.append((loop.sim.time_s, msg.seq, GeoPoint(truth.lat_deg, truth.lon_deg)))
-            broadcast(msg)
-
-        loop.vehicle.status.send = on_text
-        loop.vehicle.router.broadcast = on_broadcast
+    def _on_message(self, direction, ep, msg, frame) -> None:
+        if direction != "out":
+            return
+        if msg.get_type() == "STATUSTEXT":
+            self.texts.append((self.loop.sim.time_s, msg.text))
+        elif msg.get_type() == "MISSION_ITEM_REACHED":
+            truth = self.loop.sim.truth()
+            self.reached.append((self.loop.sim.time_s, msg.seq, GeoPoint(truth.lat_deg, truth.lon_deg)))
 
 
 def sail(tmp_path, params=None, limit_s=900.0):
@@ -46,7 +41,7 @@ def sail(tmp_path, params=None, limit_s=900.0):
     loop.run(2.0)
     loop.arm()
     recorder = Recorder(loop)
-    assert loop.vehicle.set_mode(ModeNumber.AUTO, "test") is None
+    assert loop.vehicle.modes.set_mode(ModeNumber.AUTO, "test") is None
     closest: dict[int, float] = {}
 
     def track(l):
@@ -58,14 +53,14 @@ def sail(tmp_path, params=None, limit_s=900.0):
         closest[out.current_seq] = min(closest.get(out.current_seq, math.inf), d)
 
     loop.observers.append(track)
-    loop.run(limit_s, until=lambda l: l.vehicle.mode.number != ModeNumber.AUTO)
+    loop.run(limit_s, until=lambda l: l.vehicle.state.mode.number != ModeNumber.AUTO)
     return loop, mission, recorder, closest
 
 
 def test_default_navigator_sails_every_cycle_in_order_holds_and_returns_home(tmp_path):
     loop, mission, recorder, closest = sail(tmp_path)
     try:
-        assert loop.vehicle.mode.number == ModeNumber.LOITER  # MIS_DONE_BEHAVE 1: keep station at home
+        assert loop.vehicle.state.mode.number == ModeNumber.LOITER  # MIS_DONE_BEHAVE 1: keep station at home
         reached = [seq for _, seq, _ in recorder.reached]
         assert reached == [1, 2, 3, 4] * 5 + [6]
         texts = [t for _, t in recorder.texts]
@@ -79,7 +74,7 @@ def test_default_navigator_sails_every_cycle_in_order_holds_and_returns_home(tmp
         for _, seq, where in recorder.reached:
             if seq in (1, 2, 3, 4):
                 assert distance_m(where, mission.items[seq].position) < mission.items[seq].param2 + 5.0
-        home = loop.vehicle.home
+        home = loop.vehicle.state.home
         truth = loop.sim.truth()
         assert distance_m(GeoPoint(truth.lat_deg, truth.lon_deg), GeoPoint(home.lat_deg, home.lon_deg)) < 6.0
     finally:
@@ -93,12 +88,12 @@ def test_mission_restart_resets_the_cycle_counters(tmp_path):
         loop.wait_ready()
         loop.arm()
         recorder = Recorder(loop)
-        loop.vehicle.set_mode(ModeNumber.AUTO, "test")
+        loop.vehicle.modes.set_mode(ModeNumber.AUTO, "test")
         loop.run(150)
-        loop.vehicle.set_mode(ModeNumber.HOLD, "test")
+        loop.vehicle.modes.set_mode(ModeNumber.HOLD, "test")
         loop.run(2)
         first = len(recorder.reached)
-        loop.vehicle.set_mode(ModeNumber.AUTO, "test")
+        loop.vehicle.modes.set_mode(ModeNumber.AUTO, "test")
         loop.run(30)
         assert first >= 5
         assert recorder.reached[first][1] == 1  # restarted at A

@@ -25,9 +25,7 @@ class FakeLinkClock:
 
 @pytest.fixture
 def bench(tmp_path):
-    b = Bench(tmp_path)
-    b.link_clock = FakeLinkClock()
-    b.vehicle.mission_service._link_clock = b.link_clock
+    b = Bench(tmp_path, link_clock=FakeLinkClock())
     b.run(1.0)
     b.drain()
     yield b
@@ -84,7 +82,7 @@ def test_upload_then_download_gives_the_same_items_and_home_at_zero(bench):
     assert len(back) == len(items)
     for sent, got in zip(items[1:], back[1:]):
         assert (got.command, got.x, got.y, got.param1, got.param2) == (sent.command, sent.x, sent.y, sent.param1, sent.param2)
-    home = bench.vehicle.home
+    home = bench.vehicle.state.home
     assert back[0].x == round(home.lat_deg * 1e7)
 
 

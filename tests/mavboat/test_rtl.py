@@ -1,6 +1,7 @@
 """RTL: the boat goes home, and without a position it drifts rather than steer on nothing."""
 
 from mavboat.closed_loop import ClosedLoop
+from mavboat.mavlink import mavlink
 from mavboat.modes import ModeNumber
 from sitl.scenario import parse_scenario
 
@@ -10,8 +11,9 @@ def test_rtl_without_a_position_drifts_even_with_the_gps_failsafe_off(tmp_path):
     try:
         loop.wait_ready()
         loop.arm()
-        loop.vehicle.pilot._manual, loop.vehicle.pilot._manual_time_s = (0.0, 0.8), loop.sim.time_s
-        loop.run(10.0)
+        for _ in range(20):  # 10 s ahead at 80 % throttle on the ground station's sticks
+            loop.gcs_send(mavlink.MAVLink_manual_control_message(1, 0, 0, 800, 0, 0))
+            loop.run(0.5)
         assert loop.vehicle.modes.set_mode(ModeNumber.RTL, "test") is None
         loop.run(25.0 - loop.sim.time_s + 3.0)
         assert loop.vehicle.state.mode.number == ModeNumber.RTL  # no failsafe took it out

@@ -189,9 +189,6 @@ def test_with_the_seed_speed_pid_off_the_throttle_is_fixed():
     assert seed_drive(pid, 0.0, 0.0, 0.10).throttle == 0.0
 
 
-@pytest.mark.xfail(strict=True, reason=(
-    "SeedSpeedPid: with SEED_SPD_ON = 0 the throttle is SEED_THR_FIX plus the integral wound up before the "
-    "PID was switched off (the thesis wrote 90 + VelRif straight to the ESC); reset the PID in that branch"))
 def test_switching_the_seed_speed_pid_off_gives_the_fixed_throttle_even_after_it_integrated():
     """The thesis' 'speed PID off' (command 14/15) writes a fixed value to the ESC, independent of the
     PID: after 2 s of integrating (I = 20 units), switching off must give SEED_THR_FIX = 30 %, not 52 %."""

@@ -45,7 +45,7 @@ def test_arming_is_refused_with_a_reason_without_gps(tmp_path):
         assert ack.result == mavlink.MAV_RESULT_FAILED
         text = bench.receive("STATUSTEXT")
         assert "GPS" in text.text
-        assert not bench.vehicle.armed
+        assert not bench.vehicle.state.armed
     finally:
         bench.close()
 
@@ -68,7 +68,7 @@ def test_do_set_mode_and_set_mode_message_switch_modes(bench):
     bench.send(mavlink.MAVLink_set_mode_message(1, mavlink.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED, ModeNumber.MANUAL))
     ack = bench.receive("COMMAND_ACK")
     assert ack.command == mavlink.MAVLINK_MSG_ID_SET_MODE and ack.result == mavlink.MAV_RESULT_ACCEPTED
-    assert bench.vehicle.mode.number == ModeNumber.MANUAL
+    assert bench.vehicle.state.mode.number == ModeNumber.MANUAL
     bench.command(mavlink.MAV_CMD_DO_SET_MODE, 1, 99)
     assert bench.receive("COMMAND_ACK").result == mavlink.MAV_RESULT_DENIED
 
@@ -82,17 +82,17 @@ def test_manual_control_drives_outputs_only_when_armed(bench):
     bench.run(2.0)
     bench.send(mavlink.MAVLink_manual_control_message(1, 0, 500, 600, 0, 0))
     bench.run(0.1)
-    assert bench.vehicle.actuators.throttle == 0.0  # disarmed: safe
+    assert bench.vehicle.state.actuators.throttle == 0.0  # disarmed: safe
     bench.command(mavlink.MAV_CMD_COMPONENT_ARM_DISARM, 1)
     bench.send(mavlink.MAVLink_manual_control_message(1, 0, -500, 600, 0, 0))
     bench.run(0.1)
-    assert bench.vehicle.actuators.rudder == pytest.approx(-0.5)
-    assert bench.vehicle.actuators.throttle == pytest.approx(0.6)
+    assert bench.vehicle.state.actuators.rudder == pytest.approx(-0.5)
+    assert bench.vehicle.state.actuators.throttle == pytest.approx(0.6)
     command, armed = bench.backend.written[-1]
     assert armed and command.throttle == pytest.approx(0.6)
     bench.command(mavlink.MAV_CMD_DO_SET_MODE, 1, ModeNumber.HOLD)
     bench.run(0.1)
-    assert (bench.vehicle.actuators.rudder, bench.vehicle.actuators.throttle) == (0.0, 0.0)
+    assert (bench.vehicle.state.actuators.rudder, bench.vehicle.state.actuators.throttle) == (0.0, 0.0)
 
 
 def test_stick_input_expires_after_rc_override_time(bench):
@@ -100,9 +100,9 @@ def test_stick_input_expires_after_rc_override_time(bench):
     bench.command(mavlink.MAV_CMD_COMPONENT_ARM_DISARM, 1)
     bench.send(mavlink.MAVLink_manual_control_message(1, 0, 0, 800, 0, 0))
     bench.run(2.9)
-    assert bench.vehicle.actuators.throttle == pytest.approx(0.8)
+    assert bench.vehicle.state.actuators.throttle == pytest.approx(0.8)
     bench.run(0.3)
-    assert bench.vehicle.actuators.throttle == 0.0
+    assert bench.vehicle.state.actuators.throttle == 0.0
 
 
 def test_rc_override_reads_channels_like_rover(bench):
@@ -110,11 +110,11 @@ def test_rc_override_reads_channels_like_rover(bench):
     bench.command(mavlink.MAV_CMD_COMPONENT_ARM_DISARM, 1)
     bench.send(mavlink.MAVLink_rc_channels_override_message(1, 1, 2000, 65535, 1750, 65535, 65535, 65535, 65535, 65535))
     bench.run(0.1)
-    assert bench.vehicle.actuators.rudder == pytest.approx(1.0)
-    assert bench.vehicle.actuators.throttle == pytest.approx(0.5)
+    assert bench.vehicle.state.actuators.rudder == pytest.approx(1.0)
+    assert bench.vehicle.state.actuators.throttle == pytest.approx(0.5)
     bench.send(mavlink.MAVLink_rc_channels_override_message(1, 1, 1500, 65535, 1200, 65535, 65535, 65535, 65535, 65535))
     bench.run(0.1)
-    assert bench.vehicle.actuators.throttle == 0.0  # lower half of a centre stick: a forward-only ESC stops
+    assert bench.vehicle.state.actuators.throttle == 0.0  # lower half of a centre stick: a forward-only ESC stops
 
 
 def test_rc_receiver_drives_manual(tmp_path):
@@ -125,8 +125,8 @@ def test_rc_receiver_drives_manual(tmp_path):
         bench.rc_channels[0] = 1250
         bench.rc_channels[2] = 1900
         bench.run(0.3)
-        assert bench.vehicle.actuators.rudder == pytest.approx(-0.5)
-        assert bench.vehicle.actuators.throttle == pytest.approx(0.8)
+        assert bench.vehicle.state.actuators.rudder == pytest.approx(-0.5)
+        assert bench.vehicle.state.actuators.throttle == pytest.approx(0.8)
     finally:
         bench.close()
 
