@@ -1,15 +1,19 @@
-"""``python benchmarks/mission.py``: the seed's Lake Vicchio mission, default navigator vs the seed's.
+"""``python benchmarks/mission.py``: the seed's Lake Vicchio mission, mavboat's algorithms vs the thesis'.
 
-Both run in the same scenario with the same seed, in the in-process closed loop (the real
-simulator and vehicle, no UDP). From the simulator's truth: time per A-B-C-D cycle, how far
-each waypoint was missed (closest true approach while it was the target), cross-track error
-along the legs, both with the functions of ``mavboat.metrics`` (the same figures as
-``mavboat plot``); the ratios seed / default are printed beside them.
+Three runs in the same scenario with the same seed, in the public in-process closed loop
+(``mavboat.closed_loop``: the real simulator and vehicle, no UDP): mavboat's estimator and
+navigation (EST_TYPE 0, NAV_TYPE 0), the thesis' navigation and control on mavboat's
+estimator (0, 1), and the thesis' whole chain (1, 1). From the simulator's truth: time per
+A-B-C-D cycle, how far each waypoint was missed (closest true approach while it was the
+target), cross-track error along the legs (the functions of ``mavboat.metrics``, the same
+figures as ``mavboat plot``), and the heading estimate's error against the true heading while
+sailing; the ratios to mavboat's run are printed beside them.
 """
 
 from __future__ import annotations
 
 import argparse
+import math
 import statistics
 import sys
 import tempfile
@@ -31,11 +35,16 @@ EXAMPLE = ROOT / "mission" / "examples" / "lake_vicchio.waypoints"
 NAMES = {1: "A", 2: "B", 3: "C", 4: "D"}
 
 
-def sail(nav_type: int, scenario: Scenario, limit_s: float, params: dict[str, float], frame_steps: int = DEFAULT_FRAME_STEPS) -> dict:
+CONFIGURATIONS = (("mavboat", 0, 0), ("thesis nav", 0, 1), ("thesis", 1, 1))
+"""Label, EST_TYPE, NAV_TYPE of each run; the first is the reference of the ratios."""
+
+
+def sail(est_type: int, nav_type: int, scenario: Scenario, limit_s: float, params: dict[str, float],
+         frame_steps: int = DEFAULT_FRAME_STEPS) -> dict:
     """Sail the mission once; return what truth says about it."""
     with tempfile.TemporaryDirectory() as state_dir:
-        loop = ClosedLoop(Path(state_dir), scenario=scenario, params={**params, "NAV_TYPE": nav_type},
-                          frame_steps=frame_steps)
+        loop = ClosedLoop(Path(state_dir), scenario=scenario,
+                          params={**params, "EST_TYPE": est_type, "NAV_TYPE": nav_type}, frame_steps=frame_steps)
         mission = load_mission_file(EXAMPLE).mission
         loop.vehicle.mission_service.replace(mission)
         loop.wait_ready()
@@ -45,6 +54,7 @@ def sail(nav_type: int, scenario: Scenario, limit_s: float, params: dict[str, fl
         # per leg (cycle, seq): its origin and target, and the true positions while it ran
         legs: dict[tuple[int, int], tuple] = {}
         samples: dict[tuple[int, int], list[tuple[float, float]]] = {}
+        heading_errors: list[float] = []
         state = {"cycle": 0, "last_seq": None}
 
         def on_message(direction, ep, msg, frame) -> None:
@@ -64,6 +74,9 @@ def sail(nav_type: int, scenario: Scenario, limit_s: float, params: dict[str, fl
             legs.setdefault(key, (out.leg.origin, out.leg.target))
             truth = l.sim.truth()
             samples.setdefault(key, []).append((truth.lat_deg, truth.lon_deg))
+            nav = l.vehicle.state.nav
+            if nav is not None:
+                heading_errors.append(math.remainder(nav.yaw_rad - truth.yaw_rad, 2.0 * math.pi))
 
         loop.observers.append(track)
         start = loop.sim.time_s
@@ -82,14 +95,16 @@ def sail(nav_type: int, scenario: Scenario, limit_s: float, params: dict[str, fl
         cross_track.append(cross_track_m(lat, lon, origin, target))
     cross = np.concatenate(cross_track) if cross_track else np.array([])
     misses = {NAMES[seq]: [d for (c, s), d in sorted(closest.items()) if s == seq] for seq in NAMES}
+    heading_deg = np.degrees(np.array(heading_errors))
     return {"finished": finished, "duration_s": duration, "cycles_s": cycles, "misses_m": misses,
-            "cross_track_rms_m": rms(cross), "cross_track_max_m": max_abs(cross), "reached": len(reached)}
+            "cross_track_rms_m": rms(cross), "cross_track_max_m": max_abs(cross), "reached": len(reached),
+            "heading_rms_deg": rms(heading_deg), "heading_max_deg": max_abs(heading_deg)}
 
 
 def report(label: str, result: dict) -> None:
     cycles = result["cycles_s"]
     status = "complete" if result["finished"] else "NOT complete"
-    print(f"  {label:<8} mission {status} in {result['duration_s']:.0f} s; {result['reached']} items reached")
+    print(f"  {label:<10} mission {status} in {result['duration_s']:.0f} s; {result['reached']} items reached")
     if cycles:
         print(f"           time per cycle: mean {statistics.fmean(cycles):.1f} s "
               f"(min {min(cycles):.1f}, max {max(cycles):.1f}, over {len(cycles)} cycles)")
@@ -98,6 +113,8 @@ def report(label: str, result: dict) -> None:
             print(f"           {name} missed by: " + " ".join(f"{m:.2f}" for m in misses) + " m")
     print(f"           cross-track on the legs: RMS {result['cross_track_rms_m']:.2f} m, "
           f"max {result['cross_track_max_m']:.2f} m")
+    print(f"           heading estimate on the legs: RMS {result['heading_rms_deg']:.2f} deg, "
+          f"max {result['heading_max_deg']:.2f} deg off the true heading")
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -114,14 +131,18 @@ def main(argv: list[str] | None = None) -> int:
     scenario = load_scenario(args.scenario) if args.scenario else Scenario.default()
     print(f"Lake Vicchio mission, 5 cycles, hold 5 s, radius 2 m; scenario {args.scenario or 'calm (default)'}; "
           f"lockstep frames of {args.frame_steps * 10} ms")
-    default = sail(0, scenario, args.limit, params, args.frame_steps)
-    seed = sail(1, scenario, args.limit, params, args.frame_steps)
-    report("default", default)
-    report("seed", seed)
-    if default["cycles_s"] and seed["cycles_s"]:
-        ratio = statistics.fmean(seed["cycles_s"]) / statistics.fmean(default["cycles_s"])
-        print(f"  seed / default: time per cycle x{ratio:.2f}, cross-track RMS "
-              f"x{seed['cross_track_rms_m'] / default['cross_track_rms_m']:.2f}")
+    results = {label: sail(est, nav, scenario, args.limit, params, args.frame_steps)
+               for label, est, nav in CONFIGURATIONS}
+    for label, result in results.items():
+        report(label, result)
+    reference_label = CONFIGURATIONS[0][0]
+    reference = results[reference_label]
+    for label, result in list(results.items())[1:]:
+        if reference["cycles_s"] and result["cycles_s"]:
+            ratio = statistics.fmean(result["cycles_s"]) / statistics.fmean(reference["cycles_s"])
+            print(f"  {label} / {reference_label}: time per cycle x{ratio:.2f}, cross-track RMS "
+                  f"x{result['cross_track_rms_m'] / reference['cross_track_rms_m']:.2f}, heading error RMS "
+                  f"x{result['heading_rms_deg'] / reference['heading_rms_deg']:.2f}")
     return 0
 
 

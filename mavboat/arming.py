@@ -16,11 +16,15 @@ from dataclasses import dataclass
 from mavboat.estimation import MILLIGAUSS_TO_TESLA, StateEstimator
 from mavboat.failsafe import Failsafe, Failsafes
 from mavboat.fence_check import FenceCheck
-from mavboat.params import ParamRegistry
+from mavboat.params import ParamRegistry, ParamSpec, ParamType
 from mavboat.pilot import PilotInput
 from mavboat.services.statustext import StatusText
 from mavboat.state import ActuatorCommand, Home, SensorHealth
 from mavboat.vehicle_state import VehicleState
+
+PARAMS = (
+    ParamSpec("ARMING_CHECK", ParamType.INT8, 1, 0, 1, "", "1: refuse to arm when a pre-arm check fails"),
+)
 
 MAG_FIELD_MIN_MG = 185.0
 """A magnetometer reading below this is not the Earth's field (ArduPilot's pre-arm bound)."""
