@@ -187,6 +187,14 @@ def earth_field_ned_t(
     return _model().field(lat_deg, lon_deg, alt_m, decimal_year).field_ned_t
 
 
+def geomagnetic_field(
+    lat_deg: float, lon_deg: float, alt_m: float, decimal_year: float
+) -> GeomagneticField:
+    """The whole WMM field at a place and time (declination, dip, vector, strength), as
+    ``WorldMagneticModel.field`` of the shared model gives it."""
+    return _model().field(lat_deg, lon_deg, alt_m, decimal_year)
+
+
 def decimal_year(when: datetime.datetime) -> float:
     """A UTC date and time as a decimal year (the WMM's time argument).
 

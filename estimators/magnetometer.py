@@ -130,6 +130,10 @@ class MagGate:
                 f"got {self.min_norm_t!r}, {self.max_norm_t!r}"
             )
 
+    def scaled(self, factor: float) -> "MagGate":
+        """This gate with every bound times ``factor`` (the same shell around a field ``factor`` times as strong)."""
+        return MagGate(self.axis_limit_t * factor, self.min_norm_t * factor, self.max_norm_t * factor)
+
     def accepts(self, raw_t: np.ndarray, corrected_t: np.ndarray) -> bool:
         """True when the raw sample and its corrected vector (tesla, shape (3,)) pass both tests."""
         raw_x, raw_y, raw_z = np.asarray(raw_t, dtype=float).tolist()
@@ -161,6 +165,26 @@ SEED_MAG_GATE = MagGate(
 """The seed's numbers (axis +-600, spheres 420 and 585 counts) at 1090 counts/G:
 +-55.0 uT per axis, norm between 38.5 and 53.7 uT (the Earth field in Italy is ~47 uT)."""
 
+SEED_MAG_GATE_FIELD_T = 47.5e-6
+"""The Earth field the seed's gate was set around: Lake Vicchio, 47.5 uT (WMM-2025, 2026)."""
+
+EARTH_FIELD_RANGE_T = (21.0e-6, 68.0e-6)
+"""Weakest and strongest main field anywhere at the surface over WMM-2025's life (21.9 uT in the
+South Atlantic Anomaly, 67.0 uT south of Australia), with a little margin, tesla."""
+
+
+def gate_around_field(gate: MagGate, set_for_t: float, expected_t: float | None) -> MagGate:
+    """``gate``, set around a field of ``set_for_t``, moved around the field ``expected_t`` at the boat.
+
+    With ``expected_t`` None (the place not known yet) the gate spans every field on Earth:
+    its inner sphere scaled to the weakest, its outer sphere and axis bound to the strongest.
+    """
+    if expected_t is not None:
+        return gate.scaled(expected_t / set_for_t)
+    weakest_t, strongest_t = EARTH_FIELD_RANGE_T
+    strongest = gate.scaled(strongest_t / set_for_t)
+    return MagGate(strongest.axis_limit_t, gate.min_norm_t * weakest_t / set_for_t, strongest.max_norm_t)
+
 
 class GatedMagnetometer:
     """Calibrate each sample, gate it, and keep the last good one (the seed's scheme).
@@ -182,6 +206,10 @@ class GatedMagnetometer:
         self._gate = gate
         self._last_good_xyz_t: tuple[float, float, float] | None = None
         self._last_good_array_t: np.ndarray | None = None
+
+    def set_gate(self, gate: MagGate | None) -> None:
+        """Judge the samples from now on by ``gate`` (None accepts every finite sample)."""
+        self._gate = gate
 
     def reset(self) -> None:
         """Forget the last good sample."""

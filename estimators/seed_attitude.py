@@ -16,7 +16,12 @@ As the thesis builds it (sections 2.2.4-2.2.6):
 
 Like the seed it treats each body rate as the rate of its Euler angle and takes
 the accelerometer as gravity alone, so turns and waves bias it (research
-section 3.1); that is what makes it the baseline. The accelerometer angles are
+section 3.1); that is what makes it the baseline. Told the velocity over ground
+(``set_ground_velocity``), it takes the centripetal acceleration of a turn out
+of the accelerometer first: uncorrected, a turn at 1.7 m/s and 0.7 rad/s tilts
+the apparent vertical by 7 deg, and the compass, tilt-compensated by it, errs
+by up to that times tan(dip): 12 deg at Lake Vicchio, 40 deg at 71 N, where the
+field dips 81 deg and a boat steering by it spins. The accelerometer angles are
 the exact ones of ``accel_tilt`` (the seed's pitch, atan2(ax, az), ignores roll:
 5.3 instead of 5 deg at 20 deg of heel). Its faults do not reach the
 defaults: tilt compensation is the exact rotation product unless
@@ -35,7 +40,14 @@ import numpy as np
 from estimators.angle_bias_kalman import SEED_TUNING, AngleBiasKalman, AngleBiasTuning
 from estimators.angles import wrap_angle_rad
 from estimators.base import AttitudeEstimate
-from estimators.magnetometer import SEED_MAG_GATE, GatedMagnetometer, MagCalibration, MagGate
+from estimators.magnetometer import (
+    SEED_MAG_GATE,
+    SEED_MAG_GATE_FIELD_T,
+    GatedMagnetometer,
+    MagCalibration,
+    MagGate,
+    gate_around_field,
+)
 from estimators.tilt_compass import (
     accel_tilt_xyz,
     tilt_compensated_heading_seed_xyz,
@@ -59,9 +71,19 @@ class SeedAttitudeConfig:
         Hard/soft-iron correction applied to every raw magnetometer sample.
     mag_gate : MagGate or None
         Sample acceptance test (default: the seed's bounds); None accepts all.
+    mag_gate_field_t : float or None
+        The Earth field ``mag_gate`` was set around, tesla (default: the seed's, Italy's).
+        The gate then follows the place: it spans every field on Earth until
+        ``expect_field`` gives the field expected at the boat, and is moved around that
+        one. None keeps ``mag_gate`` as given wherever the boat is (the seed's own
+        behaviour: its bounds reject the real field in Sydney or Alaska).
     tilt_compensation : {"exact", "seed"}
         "exact" derotates by the product of the roll and pitch rotations; "seed"
         reproduces the seed's dropped cross terms, for baseline comparisons only.
+    centripetal_correction : bool
+        Take the centripetal acceleration (yaw rate x velocity over ground, from
+        ``set_ground_velocity``) out of the accelerometer before it measures roll and
+        pitch; False ignores the velocity, as the seed did.
     mag_hold_limit_s : float
         Age beyond which the last good compass sample no longer corrects heading
         (heading then runs on the gyro alone), s; math.inf reproduces the seed.
@@ -72,7 +94,9 @@ class SeedAttitudeConfig:
     tuning: AngleBiasTuning = SEED_TUNING
     mag_calibration: MagCalibration = field(default_factory=MagCalibration.identity)
     mag_gate: MagGate | None = SEED_MAG_GATE
+    mag_gate_field_t: float | None = SEED_MAG_GATE_FIELD_T
     tilt_compensation: Literal["exact", "seed"] = "exact"
+    centripetal_correction: bool = True
     mag_hold_limit_s: float = 0.2
     max_healthy_angle_std_rad: float = math.radians(5.0)
 
@@ -81,6 +105,10 @@ class SeedAttitudeConfig:
             raise ValueError(
                 f"tilt_compensation must be 'exact' or 'seed', got {self.tilt_compensation!r}"
             )
+        if self.mag_gate_field_t is not None and not (
+            math.isfinite(self.mag_gate_field_t) and self.mag_gate_field_t > 0.0
+        ):
+            raise ValueError(f"mag_gate_field_t must be finite and > 0, got {self.mag_gate_field_t!r}")
         if not self.mag_hold_limit_s >= 0.0:
             raise ValueError(f"mag_hold_limit_s must be >= 0, got {self.mag_hold_limit_s!r}")
         if not self.max_healthy_angle_std_rad > 0.0:
@@ -118,8 +146,34 @@ class SeedAttitudeEstimator:
         self._judged_variances: np.ndarray | None = None
         self._variances = (math.nan, math.nan, math.nan)
         self._variances_within_bound = False
-        self._magnetometer = GatedMagnetometer(self._config.mag_calibration, self._config.mag_gate)
+        self._magnetometer = GatedMagnetometer(self._config.mag_calibration, self._gate_for(None))
         self.reset()
+
+    def _gate_for(self, expected_t: float | None) -> MagGate | None:
+        gate, set_for_t = self._config.mag_gate, self._config.mag_gate_field_t
+        if gate is None or set_for_t is None:
+            return gate
+        return gate_around_field(gate, set_for_t, expected_t)
+
+    def expect_field(self, total_t: float) -> None:
+        """Gate the compass around ``total_t``, the Earth field expected where the boat is (the
+        World Magnetic Model's total there), tesla; the place is kept across ``reset``.
+
+        Raises
+        ------
+        ValueError
+            When ``total_t`` is not finite and > 0.
+        """
+        if not (math.isfinite(total_t) and total_t > 0.0):
+            raise ValueError(f"expected field must be finite and > 0 T, got {total_t!r}")
+        self._magnetometer.set_gate(self._gate_for(total_t))
+
+    def set_ground_velocity(self, velocity_ne_m_s: tuple[float, float] | None) -> None:
+        """The boat's velocity over ground (north, east; a GPS fix's), m/s, held until the next
+        call; None (no fix) or a non-finite one forgets it. Ignored unless ``centripetal_correction``."""
+        usable = (velocity_ne_m_s is not None and self._config.centripetal_correction
+                  and math.isfinite(velocity_ne_m_s[0]) and math.isfinite(velocity_ne_m_s[1]))
+        self._ground_velocity_ne = (float(velocity_ne_m_s[0]), float(velocity_ne_m_s[1])) if usable else None
 
     def reset(self) -> None:
         """Forget all state: filters zeroed, no compass sample, uninitialised."""
@@ -129,7 +183,9 @@ class SeedAttitudeEstimator:
         self._heading_initialised = False
         self._mag_age_s = math.inf
         self._declination_rad = 0.0
+        self._true_heading_rad = 0.0
         self._rates_rad_s = (0.0, 0.0, 0.0)
+        self._ground_velocity_ne: tuple[float, float] | None = None
 
     @property
     def covariance_settled(self) -> bool:
@@ -168,6 +224,12 @@ class SeedAttitudeEstimator:
             return self._estimate(angles, biases, mag_accepted=False, inputs_valid=False)
 
         kalman = self._kalman
+        if self._ground_velocity_ne is not None and self._heading_initialised:
+            # specific force = gravity + omega x v in body axes; for a boat omega ~ (0, 0, r)
+            north, east = self._ground_velocity_ne
+            cos_yaw, sin_yaw = math.cos(self._true_heading_rad), math.sin(self._true_heading_rad)
+            f_x += rate_z * (east * cos_yaw - north * sin_yaw)
+            f_y -= rate_z * (north * cos_yaw + east * sin_yaw)
         measured_roll_rad, measured_pitch_rad = accel_tilt_xyz(f_x, f_y, f_z)
         if not self._tilt_initialised:
             kalman.set_angle(_ROLL, measured_roll_rad)
@@ -192,6 +254,7 @@ class SeedAttitudeEstimator:
             state = kalman.update((measured_roll_rad, measured_pitch_rad, measured_heading_rad))
 
         self._declination_rad = declination_rad
+        self._true_heading_rad = state[4] + declination_rad
         angles = (state[0], state[2], state[4])
         biases = (state[1], state[3], state[5])
         self._rates_rad_s = (rate_x - biases[0], rate_y - biases[1], rate_z - biases[2])

@@ -17,7 +17,7 @@ their own. Definitions (SI units; conversions to degrees, percent and Wh only in
   RMS as a fraction of the mean set point (the seed's "about 5 percent").
 - Estimator error: estimated minus true heading (wrapped) and horizontal distance between
   estimated and true position, over the whole run; the estimate is interpolated linearly
-  to the truth's instants.
+  to the truth's instants (angles, longitude included, the short way round).
 - Waypoint visit: each leg the run left before it ended; its closest approach is the
   smallest distance between the position and the leg's target while on the leg; a miss is
   a closest approach outside the acceptance radius (whatever ended the leg).
@@ -161,6 +161,14 @@ def resample(series: Series, time_s: np.ndarray, angular: bool = False, hold: bo
     return wrap_angle_rad(out) if angular else out
 
 
+def resample_track(track: Track, time_s: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Latitude and longitude of ``track`` at the instants ``time_s``, as ``resample`` gives them;
+    longitude on the circle, so that a track across the 180th meridian stays on it."""
+    lat = resample(Series(track.time_s, track.lat_deg), time_s)
+    lon = np.degrees(resample(Series(track.time_s, np.radians(track.lon_deg)), time_s, angular=True))
+    return lat, lon
+
+
 @dataclass(frozen=True)
 class WaypointVisit:
     """One leg left behind: its target and how close the boat came (m)."""
@@ -295,9 +303,7 @@ def compute_metrics(run: RunData) -> Metrics:
             heading_estimate_error = wrap_angle_rad(
                 resample(run.heading_estimated, run.heading_true.time_s, angular=True) - run.heading_true.values)
         if run.track_estimated is not None and len(run.track_estimated):
-            est = run.track_estimated
-            lat = resample(Series(est.time_s, est.lat_deg), truth_t)
-            lon = resample(Series(est.time_s, est.lon_deg), truth_t)
+            lat, lon = resample_track(run.track_estimated, truth_t)
             north, east = north_east_m(lat, lon, GeoPoint(float(run.track_true.lat_deg[0]),
                                                           float(run.track_true.lon_deg[0])))
             true_north, true_east = north_east_m(run.track_true.lat_deg, run.track_true.lon_deg,

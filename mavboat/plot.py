@@ -23,7 +23,8 @@ from mavboat.logs.run_data import RunData, Series, Track, load_run_files
 from mavboat.logs.run_folder import find_run_files
 from mavboat.logs.tlog_reader import ProgressCallback
 from mavboat.metrics import (
-    Metrics, compute_metrics, in_intervals, leg_cross_track_m, metric_lines, north_east_m, resample, wrap_angle_rad,
+    Metrics, compute_metrics, in_intervals, leg_cross_track_m, metric_lines, north_east_m, resample, resample_track,
+    wrap_angle_rad,
 )
 
 if TYPE_CHECKING:
@@ -163,6 +164,13 @@ def _map_origin(run: RunData) -> GeoPoint | None:
 def track_figure(run: RunData, path: Path) -> Path | None:
     """The track on a local metric map against the legs, waypoints and acceptance circles,
     coloured by cross-track error (the seed's second figure, in metres instead of degrees)."""
+    figure = track_map(run)
+    return None if figure is None else _save(figure, path)
+
+
+def track_map(run: RunData) -> "Figure | None":
+    """``track_figure``'s figure: east and north metres of home (or of the first point) on the
+    plane tangent there, continuous across the 180th meridian; None without a track."""
     from matplotlib.collections import LineCollection
     from matplotlib.patches import Circle
 
@@ -225,7 +233,7 @@ def track_figure(run: RunData, path: Path) -> Path | None:
     ax.set_ylabel("north of home (m)" if run.home is not None else "north (m)")
     ax.autoscale_view()
     ax.legend(loc="best", fontsize="small")
-    return _save(figure, path)
+    return figure
 
 
 def speed_figure(run: RunData, path: Path) -> Path | None:
@@ -332,9 +340,8 @@ def estimator_figure(run: RunData, path: Path) -> Path | None:
     axes[1].set_ylabel("roll, pitch error (deg)")
     _legend(axes[1])
     if run.track_estimated is not None and len(run.track_estimated):
-        est, true = run.track_estimated, run.track_true
-        lat = resample(Series(est.time_s, est.lat_deg), true.time_s)
-        lon = resample(Series(est.time_s, est.lon_deg), true.time_s)
+        true = run.track_true
+        lat, lon = resample_track(run.track_estimated, true.time_s)
         reference = GeoPoint(float(true.lat_deg[0]), float(true.lon_deg[0]))
         north, east = north_east_m(lat, lon, reference)
         true_north, true_east = north_east_m(true.lat_deg, true.lon_deg, reference)

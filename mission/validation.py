@@ -102,7 +102,7 @@ def _require_integer(item: MissionItem, index: int, name: str, low: int, high: i
 
 
 def _check_position(item: MissionItem, allow_no_position: bool = False) -> None:
-    """x/y must be a real latitude/longitude; 0, 0 only when ``allow_no_position``."""
+    """x/y must be a real latitude/longitude off the poles; 0, 0 only when ``allow_no_position``."""
     if not is_global_frame(item.frame):
         raise _refuse(
             mavlink.MAV_MISSION_UNSUPPORTED_FRAME,
@@ -117,6 +117,13 @@ def _check_position(item: MissionItem, allow_no_position: bool = False) -> None:
             item,
             f"latitude {item.lat_deg:.7f} out of range",
             f"latitude must lie in [-90, 90] degrees, got {item.lat_deg:.7f} (x = {item.x})",
+        )
+    if abs(item.x) == _LAT_LIMIT_E7:
+        raise _refuse(
+            mavlink.MAV_MISSION_INVALID_PARAM5_X,
+            item,
+            f"latitude {item.lat_deg:.0f} is a pole",
+            f"latitude {item.lat_deg:.7f} is a pole, where east (and so a heading or a leg) is undefined",
         )
     if not -_LON_LIMIT_E7 <= item.y <= _LON_LIMIT_E7:
         raise _refuse(
@@ -276,7 +283,7 @@ def validate_item(item: MissionItem) -> None:
         MAV_MISSION_UNSUPPORTED for a command a boat does not run (named in the message),
         MAV_MISSION_UNSUPPORTED_FRAME, MAV_MISSION_INVALID_PARAM1..4 for a bad or NaN
         parameter, MAV_MISSION_INVALID_PARAM5_X / PARAM6_Y for a latitude / longitude out of
-        range, MAV_MISSION_INVALID_PARAM7 for an infinite altitude.
+        range (or at a pole), MAV_MISSION_INVALID_PARAM7 for an infinite altitude.
     """
     _check_encoding(item)
     if item.mission_type == MissionType.MISSION and item.seq == 0:

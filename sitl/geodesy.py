@@ -2,7 +2,12 @@
 
 A tangent-plane approximation with the WGS-84 meridian and prime-vertical radii of
 curvature at the origin latitude; over a lake (a few kilometres) its error is far below
-a GPS's. All values float64.
+a GPS's. Longitude wraps to [-180, 180), so a lake across the 180th meridian is one lake.
+All values float64.
+
+The simulator keeps this geodesy (and its own field model, ``sitl.magnetometer``) apart from
+the autopilot's ``mission.geodesy`` on purpose: the truth must never share a bug with the
+estimate it judges.
 """
 
 import math
