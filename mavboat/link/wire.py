@@ -11,11 +11,13 @@ pymavlink's field names, so the converters that read pymavlink messages read the
 Outgoing frames are made here too: a message's payload is packed once (``MessagePayloads``)
 and framed for each link with that link's sequence number (``FrameEncoder``), where
 pymavlink would pack the whole message again for every link. Reading ground-station
-traffic stays with pymavlink.
+traffic stays with pymavlink. ``frame_at`` is mavboat's one reader of MAVLink frame headers:
+the splitter here walks datagrams with it, ``mavboat.logs.tlog_reader`` walks tlogs with it.
 """
 
 from __future__ import annotations
 
+import mmap
 import struct
 from collections import namedtuple
 from collections.abc import Iterable, Mapping
@@ -37,6 +39,8 @@ _V2_HEADER_STRUCT = struct.Struct("<BBBBBBBHB")
 """A MAVLink 2 header: magic, length, incompat and compat flags, seq, sysid, compid, msgid low 16 / high 8 bits."""
 _V2_FIELDS = struct.Struct("<BB4xHB")
 """After the magic byte: payload length, incompat flags, (compat, seq, sysid, compid), msgid low 16 and high 8 bits."""
+Buffer = bytes | bytearray | mmap.mmap
+"""Bytes to find frames in: a datagram, or a whole file mapped into memory."""
 
 
 @dataclass
@@ -89,6 +93,50 @@ def layouts_for(message_classes: Iterable[type[mavlink.MAVLink_message]]) -> dic
     return {cls.id: PayloadLayout(cls) for cls in message_classes}
 
 
+FrameBounds = tuple[int, int, int, int]
+"""Where the MAVLink frame starting at offset ``start`` of a buffer lies: ``(msgid, payload_start,
+crc_start, frame_end)``, offsets into that buffer.
+
+The payload is ``data[payload_start:crc_start]``, the whole frame ``data[start:frame_end]``,
+a signature included. A frame cut short by the end of the buffer (its header included) has
+``frame_end`` past that end, and then nothing else in it is to be used. A plain tuple that
+its readers unpack at once: a NamedTuple, built for every frame, made splitting a HIL
+datagram a third slower.
+"""
+_SIGNED_TAIL = _CRC_BYTES + _SIGNATURE_BYTES
+
+
+def frame_at(data: Buffer, start: int) -> FrameBounds | None:
+    """The MAVLink 1 or 2 frame whose first byte is ``data[start]``, its CRC unchecked.
+
+    None when no frame may start there: any byte but a magic one, and a MAVLink 2 header
+    with incompatibility flags other than "signed" (MAVLink 2 says to drop such frames).
+    mavboat reads MAVLink frame headers here and nowhere else (the HIL links, the tlog reader).
+    """
+    magic = data[start]
+    if magic == MAVLINK2_MAGIC:
+        if start + _V2_HEADER > len(data):
+            return _cut_short(data)
+        length, incompat, msgid_low, msgid_high = _V2_FIELDS.unpack_from(data, start + 1)
+        if incompat & ~_INCOMPAT_SIGNED:
+            return None
+        crc_start = start + _V2_HEADER + length
+        return (msgid_low | msgid_high << 16, start + _V2_HEADER, crc_start,
+                crc_start + (_SIGNED_TAIL if incompat else _CRC_BYTES))
+    if magic == MAVLINK1_MAGIC:
+        if start + _V1_HEADER > len(data):
+            return _cut_short(data)
+        crc_start = start + _V1_HEADER + data[start + 1]
+        return (data[start + 5], start + _V1_HEADER, crc_start, crc_start + _CRC_BYTES)
+    return None
+
+
+def _cut_short(data: Buffer) -> FrameBounds:
+    """A frame whose header the end of ``data`` cuts: its id and length unknown, it ends past ``data``."""
+    past_end = len(data) + 1
+    return -1, past_end, past_end, past_end
+
+
 class FrameSplitter:
     """Cuts datagrams into whole, CRC-checked MAVLink 1 and 2 frames of the known message types.
 
@@ -118,33 +166,19 @@ class FrameSplitter:
         position, end = 0, len(data)
         in_garbage = False
         while position < end:
-            magic = data[position]
-            if magic == MAVLINK2_MAGIC and position + _V2_HEADER <= end:
-                length, incompat, msgid_low, msgid_high = _V2_FIELDS.unpack_from(data, position + 1)
-                msgid = msgid_low | msgid_high << 16
-                payload_start = position + _V2_HEADER
-                frame_end = payload_start + length + (_CRC_BYTES + _SIGNATURE_BYTES if incompat & _INCOMPAT_SIGNED
-                                                      else _CRC_BYTES)
-                if incompat & ~_INCOMPAT_SIGNED:
-                    frame_end = end + 1  # a flag this parser does not know: not a frame it may read
-            elif magic == MAVLINK1_MAGIC and position + _V1_HEADER <= end:
-                length, msgid = data[position + 1], data[position + 5]
-                payload_start = position + _V1_HEADER
-                frame_end = payload_start + length + _CRC_BYTES
-            else:
-                frame_end = end + 1
-            layout = layouts.get(msgid) if frame_end <= end else None
-            if layout is not None:
-                crc_end = payload_start + length
-                crc = mcrf4xx(layout.crc_extra_byte, mcrf4xx(data[position + 1:crc_end]))
-                if crc == data[crc_end] | data[crc_end + 1] << 8:
+            frame = frame_at(data, position)
+            if frame is not None and frame[3] <= end:  # frame_end: the whole frame is in the datagram
+                msgid, payload_start, crc_start, frame_end = frame
+                layout = layouts.get(msgid)
+                if layout is None:
+                    counts.unknown += 1
+                    in_garbage = True
+                elif (mcrf4xx(layout.crc_extra_byte, mcrf4xx(data[position + 1:crc_start]))
+                      == data[crc_start] | data[crc_start + 1] << 8):
                     in_garbage = False
-                    found.append((msgid, data[position:frame_end], data[payload_start:crc_end]))
+                    found.append((msgid, data[position:frame_end], data[payload_start:crc_start]))
                     position = frame_end
                     continue
-            elif frame_end <= end:
-                counts.unknown += 1
-                in_garbage = True
             if not in_garbage:
                 counts.bad += 1
                 in_garbage = True

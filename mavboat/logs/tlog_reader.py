@@ -1,11 +1,12 @@
 """Reading a ``.tlog`` back: records in order, with damaged and truncated parts reported.
 
 The framing is walked directly (timestamp, then a MAVLink 1 or 2 frame whose length the
-header gives), so that messages of unwanted types are skipped without decoding and the
-exact byte where a file breaks is known. A truncated last record ends the reading with a
-warning naming the file, the byte and how many messages came before it. Bytes that do
-not frame or fail their CRC in the middle of a file (a foreign log, a damaged card) are
-skipped up to the next record that decodes, with a warning saying how many.
+header gives, read by the link's ``mavboat.link.wire.frame_at``), so that messages of
+unwanted types are skipped without decoding and the exact byte where a file breaks is
+known. A truncated last record ends the reading with a warning naming the file, the byte
+and how many messages came before it. Bytes that do not frame or fail their CRC in the
+middle of a file (a foreign log, a damaged card) are skipped up to the next record that
+decodes, with a warning saying how many.
 """
 
 from __future__ import annotations
@@ -13,19 +14,17 @@ from __future__ import annotations
 import heapq
 import logging
 import mmap
-from dataclasses import dataclass
 from pathlib import Path
-from typing import Callable, Iterable, Iterator, Sequence
+from typing import Callable, Iterable, Iterator, NamedTuple, Sequence
 
+from mavboat.link.wire import MAVLINK1_MAGIC, MAVLINK2_MAGIC, frame_at
 from mavboat.mavlink import mavlink
 
 logger = logging.getLogger(__name__)
 
-_STX_V1 = 0xFE
-_STX_V2 = 0xFD
-_V1_OVERHEAD = 6 + 2
-_V2_OVERHEAD = 10 + 2
-_SIGNATURE_BYTES = 13
+_STAMP_BYTES = 8
+"""Each record starts with its big-endian timestamp in microseconds (``mavboat.logs.tlog``)."""
+_MAGIC_BYTES = (MAVLINK1_MAGIC, MAVLINK2_MAGIC)
 _RESYNC_WINDOW_S = 24 * 3600.0
 """A record found while resynchronising must be within a day of the last good one."""
 
@@ -33,8 +32,7 @@ ProgressCallback = Callable[[int, int], None]
 """Called with (bytes read, total bytes) as reading goes."""
 
 
-@dataclass(frozen=True)
-class TlogRecord:
+class TlogRecord(NamedTuple):
     """One logged packet: when (UNIX seconds), its link bits (see ``mavboat.logs.tlog``), the message."""
 
     unix_time_s: float
@@ -46,22 +44,6 @@ def message_ids(types: Iterable[str]) -> set[int]:
     """MAVLink ids of the named message types (unknown names are ignored)."""
     wanted = set(types)
     return {msg_id for msg_id, cls in mavlink.mavlink_map.items() if cls.msgname in wanted}
-
-
-def _frame_length(data, offset: int) -> tuple[int, int] | None:
-    """(frame length, message id) of the frame starting at ``offset``; None when it has no valid start."""
-    end = len(data)
-    stx = data[offset]
-    if stx == _STX_V2:
-        if offset + 10 > end:
-            return -1, -1
-        length = 10 + data[offset + 1] + 2 + (_SIGNATURE_BYTES if data[offset + 2] & 1 else 0)
-        return length, data[offset + 7] | data[offset + 8] << 8 | data[offset + 9] << 16
-    if stx == _STX_V1:
-        if offset + 6 > end:
-            return -1, -1
-        return 6 + data[offset + 1] + 2, data[offset + 5]
-    return None
 
 
 def iter_tlog(path: Path, types: Iterable[str] | None = None, problems: list[str] | None = None,
@@ -151,29 +133,29 @@ def _walk(path: Path, data, size: int, wanted: set[int] | None, parser, problems
 
 def _decode_at(data, offset: int, size: int, wanted: set[int] | None, parser):
     """("truncated" | "damaged" | (record or None when skipped, record length)) at ``offset``."""
-    if offset + 8 >= size:
+    frame_start = offset + _STAMP_BYTES
+    if frame_start >= size:
         return "truncated"
-    frame_at = offset + 8
-    framing = _frame_length(data, frame_at)
-    if framing is None:
+    frame = frame_at(data, frame_start)
+    if frame is None:
         return "damaged"
-    length, msg_id = framing
-    if length < 0 or frame_at + length > size:
+    msg_id, _, _, frame_end = frame
+    if frame_end > size:
         return "truncated"
     if wanted is not None and msg_id not in wanted:
-        return None, 8 + length
+        return None, frame_end - offset
     try:
-        msg = parser.decode(bytearray(data[frame_at:frame_at + length]))
+        msg = parser.decode(bytearray(data[frame_start:frame_end]))
     except mavlink.MAVError:
         return "damaged"
-    stamp = int.from_bytes(data[offset:offset + 8], "big")
-    return TlogRecord(stamp * 1e-6, stamp & 3, msg), 8 + length
+    stamp = int.from_bytes(data[offset:frame_start], "big")
+    return TlogRecord(stamp * 1e-6, stamp & 3, msg), frame_end - offset
 
 
 def _resync(data, start: int, size: int, parser, last_time_s: float | None) -> int | None:
     """The first offset from ``start`` where a known message decodes with its CRC, dated plausibly."""
-    for offset in range(start, size - 8):
-        if data[offset + 8] not in (_STX_V1, _STX_V2):
+    for offset in range(start, size - _STAMP_BYTES):
+        if data[offset + _STAMP_BYTES] not in _MAGIC_BYTES:
             continue
         decoded = _decode_at(data, offset, size, None, parser)
         if isinstance(decoded, tuple) and not isinstance(decoded[0].msg, mavlink.MAVLink_unknown):

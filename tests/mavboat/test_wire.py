@@ -1,4 +1,4 @@
-"""The frame splitter and encoder against pymavlink, the reference they must agree with."""
+"""The frame walker, splitter and encoder against pymavlink, the reference they must agree with."""
 
 from __future__ import annotations
 
@@ -8,7 +8,7 @@ import random
 import pytest
 
 from mavboat.hal.sitl import ACTUATOR_LAYOUT, HIL_LAYOUTS
-from mavboat.link.wire import FrameEncoder, FrameSplitter, MessagePayloads, PayloadLayout, layouts_for
+from mavboat.link.wire import FrameEncoder, FrameSplitter, MessagePayloads, PayloadLayout, frame_at, layouts_for
 from mavboat.mavlink import mavlink
 
 
@@ -82,6 +82,29 @@ def test_every_intact_frame_is_found_among_garbage_with_pymavlinks_fields():
             assert all(_same(value, decoded[name]) for name, value in _fields(reference).items()), reference
             checked += 1
     assert checked > 500
+
+
+def test_the_walker_finds_the_payload_and_the_end_of_mavlink1_2_and_signed_frames():
+    msg = mavlink.MAVLink_attitude_message(1234, 0.1, 0.2, 0.3, 0.0, 0.0, 0.0)
+    signer = mavlink.MAVLink(None, 1, 1)
+    signer.signing.secret_key = bytes(range(32))
+    signer.signing.sign_outgoing = True
+    for frame, header in ((msg.pack(mavlink.MAVLink(None, 1, 1)), 10),
+                          (msg.pack(mavlink.MAVLink(None, 1, 1), force_mavlink1=True), 6),
+                          (msg.pack(signer), 10)):
+        data = b"\x55" + bytes(frame)
+        msgid, payload_start, crc_start, frame_end = frame_at(data, 1)
+        assert (msgid, payload_start, frame_end) == (msg.id, 1 + header, len(data))
+        assert data[payload_start:crc_start] == bytes(frame[header:header + frame[1]])
+        assert frame_at(data, 0) is None
+
+
+def test_the_walker_says_a_cut_header_ends_past_the_data_and_refuses_unknown_flags():
+    frame = bytearray(mavlink.MAVLink_attitude_message(1234, 0.1, 0.2, 0.3, 0.0, 0.0, 0.0).pack(mavlink.MAVLink(None)))
+    assert frame_at(bytes(frame[:6]), 0)[3] > 6
+    assert frame_at(bytes(frame[:-1]), 0)[3] == len(frame)
+    frame[2] = 0x02
+    assert frame_at(bytes(frame), 0) is None
 
 
 def test_mavlink1_frames_are_split_too():
