@@ -31,7 +31,9 @@ from mission.geodesy import GeoPoint
 from mavboat.logs.run_folder import RunFiles, find_run_files
 from mavboat.logs.state_log import StateLog, read_state_log
 from mavboat.logs.tlog_reader import ProgressCallback, iter_tlogs
-from mavboat.logs.truth import TRUTH_MESSAGE_TYPES, euler_from_quaternion
+from mavboat.logs.tlog_rows import (HeartbeatRow, MissionCurrentRow, MissionItemRow, TlogRow, WaypointRadiusRow,
+                                    columns, row_of)
+from mavboat.logs.truth import TRUTH_MESSAGE_TYPES
 from mavboat.mavlink import mavlink
 from mavboat.modes.base import ModeNumber
 from mavboat.pilot import PWM_CENTRE_US, PWM_HALF_RANGE_US
@@ -263,6 +265,10 @@ def run_from_state_log(log: StateLog, name: str, simulator_logs: Sequence[Path] 
     )
 
 
+_TRUTH_FIELDS = ("lat_deg", "lon_deg", "roll_rad", "pitch_rad", "yaw_rad", "vel_north_m_s", "vel_east_m_s")
+"""What the RunData truth is made of: ``TruthSample`` fields, and a state log's ``truth_*`` columns."""
+
+
 def _truth_from_columns(log: StateLog, t0: float) -> dict:
     """heading, roll, pitch, speed and track truth from ``truth_*`` columns, each sample once."""
     if not log.has("truth_time_s"):
@@ -275,27 +281,28 @@ def _truth_from_columns(log: StateLog, t0: float) -> dict:
     rows = finite[np.sort(first)]
     t = truth_time[rows] - t0
 
-    return _truth_series(t, *(log.column(f"truth_{name}")[rows] for name in (
-        "lat_deg", "lon_deg", "roll_rad", "pitch_rad", "yaw_rad", "vel_north_m_s", "vel_east_m_s")))
+    return _truth_series({"time_s": t, **{name: log.column(f"truth_{name}")[rows] for name in _TRUTH_FIELDS}})
 
 
 def _truth_from_simulator_logs(paths: Sequence[Path], t0: float, problems: list[str]) -> dict:
     """heading, roll, pitch, speed and track truth from mavboat simulator logs, on the state log's times."""
-    rows = []
+    rows: list[TlogRow] = []
     last_usec = -1
     for record in iter_tlogs(paths, ("HIL_STATE_QUATERNION",), problems):
         msg = record.msg
         if msg.time_usec > last_usec:
             last_usec = msg.time_usec
-            rows.append((msg.time_usec * 1e-6 - t0, *_extract(msg)))
-    return _truth_series(*_columns(rows, 7)) if rows else {}
+            rows.append(row_of(msg, msg.time_usec * 1e-6 - t0))
+    return _truth_series(columns(rows)) if rows else {}
 
 
-def _truth_series(t: np.ndarray, lat: np.ndarray, lon: np.ndarray, roll: np.ndarray, pitch: np.ndarray,
-                  yaw: np.ndarray, north: np.ndarray, east: np.ndarray) -> dict:
-    """The RunData truth fields of samples at ``t`` (degrees, rad, m/s over ground)."""
-    return dict(heading_true=Series(t, yaw), roll_true=Series(t, roll), pitch_true=Series(t, pitch),
-                speed_true=Series(t, np.hypot(north, east)), track_true=Track(t, lat, lon))
+def _truth_series(truth: dict[str, np.ndarray]) -> dict:
+    """The RunData truth fields of truth columns: time_s and ``_TRUTH_FIELDS`` (degrees, rad, m/s over ground)."""
+    t = truth["time_s"]
+    return dict(heading_true=Series(t, truth["yaw_rad"]), roll_true=Series(t, truth["roll_rad"]),
+                pitch_true=Series(t, truth["pitch_rad"]),
+                speed_true=Series(t, np.hypot(truth["vel_north_m_s"], truth["vel_east_m_s"])),
+                track_true=Track(t, truth["lat_deg"], truth["lon_deg"]))
 
 
 # --------------------------------------------------------------------------------------------- tlog
@@ -306,63 +313,12 @@ _TLOG_TYPES = (
 ) + TRUTH_MESSAGE_TYPES
 
 
-def _extract(msg) -> tuple | None:
-    """The numbers the analysis needs from one tlog message, per type."""
-    kind = msg.get_type()
-    if kind == "HEARTBEAT":
-        return (msg.type, msg.autopilot, msg.base_mode, msg.custom_mode)
-    if kind == "ATTITUDE":
-        return (msg.roll, msg.pitch, msg.yaw)
-    if kind == "GLOBAL_POSITION_INT":
-        return (msg.lat / 1e7, msg.lon / 1e7, msg.vx * 0.01, msg.vy * 0.01)
-    if kind == "VFR_HUD":
-        return (msg.groundspeed,)
-    if kind == "NAV_CONTROLLER_OUTPUT":
-        return (math.radians(msg.nav_bearing), msg.xtrack_error)
-    if kind == "SERVO_OUTPUT_RAW":
-        return (msg.servo1_raw, msg.servo3_raw)
-    if kind == "HIL_ACTUATOR_CONTROLS":
-        return (msg.controls[2], msg.controls[3])
-    if kind == "BATTERY_STATUS":
-        cells = [v for v in msg.voltages if v != 65535]
-        return (sum(cells) * 1e-3 if cells else math.nan,
-                msg.current_battery * 0.01 if msg.current_battery != -1 else math.nan)
-    if kind == "SYS_STATUS":
-        return (msg.voltage_battery * 1e-3 if msg.voltage_battery != 65535 else math.nan,
-                msg.current_battery * 0.01 if msg.current_battery != -1 else math.nan)
-    if kind in ("MISSION_ITEM_INT", "MISSION_ITEM"):
-        if getattr(msg, "mission_type", 0) != mavlink.MAV_MISSION_TYPE_MISSION:
-            return None
-        scale = 1e7 if kind == "MISSION_ITEM_INT" else 1.0
-        return (msg.seq, msg.command, msg.x / scale, msg.y / scale, msg.param2)
-    if kind == "MISSION_CURRENT":
-        return (msg.seq,)
-    if kind == "HOME_POSITION":
-        return (msg.latitude / 1e7, msg.longitude / 1e7)
-    if kind == "PARAM_VALUE":
-        return (msg.param_value,) if msg.param_id.rstrip("\0") == "WP_RADIUS" else None
-    if kind == "HIL_STATE_QUATERNION":
-        roll, pitch, yaw = euler_from_quaternion(*msg.attitude_quaternion)
-        return (msg.lat / 1e7, msg.lon / 1e7, roll, pitch, yaw, msg.vx * 0.01, msg.vy * 0.01)
-    if kind == "SIM_STATE":
-        lat = msg.lat_int / 1e7 if getattr(msg, "lat_int", 0) else msg.lat
-        lon = msg.lon_int / 1e7 if getattr(msg, "lon_int", 0) else msg.lon
-        return (lat, lon, msg.roll, msg.pitch, msg.yaw, msg.vn, msg.ve)
-    if kind == "SIMSTATE":
-        return (msg.lat / 1e7, msg.lng / 1e7, msg.roll, msg.pitch, msg.yaw, math.nan, math.nan)
-    return None
-
-
-def _vehicle_source(heartbeats: dict[tuple[int, int], list]) -> tuple[int, int] | None:
+def _vehicle_source(heartbeats: dict[tuple[int, int], list[HeartbeatRow]]) -> tuple[int, int] | None:
     """The (sysid, compid) whose first HEARTBEAT came earliest among non-ground-station ones."""
-    candidates = [(rows[0][0], source) for source, rows in heartbeats.items()
-                  if rows and rows[0][1] != mavlink.MAV_TYPE_GCS and rows[0][2] != mavlink.MAV_AUTOPILOT_INVALID]
+    candidates = [(rows[0].time_s, source) for source, rows in heartbeats.items()
+                  if rows and rows[0].vehicle_type != mavlink.MAV_TYPE_GCS
+                  and rows[0].autopilot != mavlink.MAV_AUTOPILOT_INVALID]
     return min(candidates)[1] if candidates else None
-
-
-def _columns(rows: list, count: int) -> list[np.ndarray]:
-    array = np.array(rows, dtype=np.float64).reshape(len(rows), count + 1)
-    return [array[:, i] for i in range(count + 1)]
 
 
 def _step_value(times: np.ndarray, values: np.ndarray, at_s: float) -> float:
@@ -373,30 +329,30 @@ def _step_value(times: np.ndarray, values: np.ndarray, at_s: float) -> float:
 def run_from_tlog(paths: Sequence[Path], name: str, progress: ProgressCallback | None = None) -> RunData:
     """A RunData from tlogs alone: a run's segments, and the simulator's log beside them (merged in time)."""
     problems: list[str] = []
-    by_source: dict[tuple[str, tuple[int, int]], list] = defaultdict(list)
-    truth_rows: dict[str, list] = defaultdict(list)
-    mission: dict[int, tuple] = {}
+    by_source: dict[tuple[str, tuple[int, int]], list[TlogRow]] = defaultdict(list)
+    truth_rows: dict[str, list[TlogRow]] = defaultdict(list)
+    mission: dict[int, MissionItemRow] = {}
     wp_radius = DEFAULT_WP_RADIUS_M
     t0: float | None = None
     last_s = 0.0
     for record in iter_tlogs(paths, _TLOG_TYPES, problems, progress):
         msg = record.msg
-        values = _extract(msg)
         if t0 is None:
             t0 = record.unix_time_s
         t = record.unix_time_s - t0
         last_s = max(last_s, t)
-        if values is None:
+        row = row_of(msg, t)
+        if row is None:
             continue
         kind = msg.get_type()
         if kind in TRUTH_MESSAGE_TYPES:
-            truth_rows[kind].append((t, *values))
-        elif kind in ("MISSION_ITEM_INT", "MISSION_ITEM"):
-            mission[int(values[0])] = values
-        elif kind == "PARAM_VALUE":
-            wp_radius = float(values[0])
+            truth_rows[kind].append(row)
+        elif isinstance(row, MissionItemRow):
+            mission[row.seq] = row
+        elif isinstance(row, WaypointRadiusRow):
+            wp_radius = float(row.radius_m)
         else:
-            by_source[(kind, (msg.get_srcSystem(), msg.get_srcComponent()))].append((t, *values))
+            by_source[(kind, (msg.get_srcSystem(), msg.get_srcComponent()))].append(row)
     heartbeats = {source: rows for (kind, source), rows in by_source.items() if kind == "HEARTBEAT"}
     vehicle = _vehicle_source(heartbeats)
     if vehicle is None:
@@ -406,67 +362,74 @@ def run_from_tlog(paths: Sequence[Path], name: str, progress: ProgressCallback |
     def rows_of(kind: str) -> list:
         return by_source.get((kind, vehicle), [])
 
-    def series_of(kind: str, count: int, index: int, transform=None) -> Series | None:
+    def series_of(kind: str, field: str, transform=None) -> Series | None:
         rows = rows_of(kind)
         if not rows:
             return None
-        columns = _columns(rows, count)
-        values = columns[index + 1] if transform is None else transform(columns[index + 1])
-        return Series(columns[0], values)
+        table = columns(rows)
+        values = table[field] if transform is None else transform(table[field])
+        return Series(table["time_s"], values)
 
     data: dict = {}
-    attitude = rows_of("ATTITUDE")
-    if attitude:
-        t, roll, pitch, yaw = _columns(attitude, 3)
-        data.update(heading_estimated=Series(t, yaw), roll_estimated=Series(t, roll), pitch_estimated=Series(t, pitch))
-    position = rows_of("GLOBAL_POSITION_INT")
-    if position:
-        t, lat, lon, _, _ = _columns(position, 4)
-        data["track_estimated"] = Track(t, lat, lon)
-    data["speed_estimated"] = series_of("VFR_HUD", 1, 0)
-    navigation = rows_of("NAV_CONTROLLER_OUTPUT")
-    if navigation:
-        t, bearing, xtrack = _columns(navigation, 2)
-        data.update(heading_desired=Series(t, np.angle(np.exp(1j * bearing))), cross_track_reported=Series(t, xtrack))
+    if rows_of("ATTITUDE"):
+        attitude = columns(rows_of("ATTITUDE"))
+        t = attitude["time_s"]
+        data.update(heading_estimated=Series(t, attitude["yaw_rad"]), roll_estimated=Series(t, attitude["roll_rad"]),
+                    pitch_estimated=Series(t, attitude["pitch_rad"]))
+    if rows_of("GLOBAL_POSITION_INT"):
+        position = columns(rows_of("GLOBAL_POSITION_INT"))
+        data["track_estimated"] = Track(position["time_s"], position["lat_deg"], position["lon_deg"])
+    data["speed_estimated"] = series_of("VFR_HUD", "ground_speed_m_s")
+    if rows_of("NAV_CONTROLLER_OUTPUT"):
+        navigation = columns(rows_of("NAV_CONTROLLER_OUTPUT"))
+        t = navigation["time_s"]
+        data.update(heading_desired=Series(t, np.angle(np.exp(1j * navigation["bearing_rad"]))),
+                    cross_track_reported=Series(t, navigation["cross_track_m"]))
     if rows_of("HIL_ACTUATOR_CONTROLS"):
-        data["rudder"] = series_of("HIL_ACTUATOR_CONTROLS", 2, 0)
-        data["throttle"] = series_of("HIL_ACTUATOR_CONTROLS", 2, 1)
+        data["rudder"] = series_of("HIL_ACTUATOR_CONTROLS", "rudder")
+        data["throttle"] = series_of("HIL_ACTUATOR_CONTROLS", "throttle")
     elif rows_of("SERVO_OUTPUT_RAW"):
         def to_unit(pwm: np.ndarray) -> np.ndarray:
             return np.where(pwm > 0, (pwm - PWM_CENTRE_US) / PWM_HALF_RANGE_US, np.nan)
 
-        data["rudder"] = series_of("SERVO_OUTPUT_RAW", 2, 0, to_unit)
-        data["throttle"] = series_of("SERVO_OUTPUT_RAW", 2, 1, to_unit)
+        data["rudder"] = series_of("SERVO_OUTPUT_RAW", "rudder_pwm_us", to_unit)
+        data["throttle"] = series_of("SERVO_OUTPUT_RAW", "throttle_pwm_us", to_unit)
     battery_kind = "BATTERY_STATUS" if rows_of("BATTERY_STATUS") else "SYS_STATUS"
-    data["voltage"] = series_of(battery_kind, 2, 0)
-    data["current"] = series_of(battery_kind, 2, 1)
+    data["voltage"] = series_of(battery_kind, "voltage_v")
+    data["current"] = series_of(battery_kind, "current_a")
     truth_kind = next((kind for kind in TRUTH_MESSAGE_TYPES if truth_rows.get(kind)), None)
     if truth_kind is not None:  # one kind only: mavboat's simulator sends two messages per truth sample
-        data.update(_truth_series(*_columns(truth_rows[truth_kind], 7)))
+        data.update(_truth_series(columns(truth_rows[truth_kind])))
 
     homes = rows_of("HOME_POSITION")
-    home = GeoPoint(homes[-1][1], homes[-1][2]) if homes else None
-    if home is None and 0 in mission and (mission[0][2] or mission[0][3]):
-        home = GeoPoint(mission[0][2], mission[0][3])
+    home = GeoPoint(homes[-1].lat_deg, homes[-1].lon_deg) if homes else None
+    if home is None and 0 in mission and (mission[0].lat_deg or mission[0].lon_deg):
+        home = GeoPoint(mission[0].lat_deg, mission[0].lon_deg)
     legs = _legs_from_tlog(heartbeats[vehicle], rows_of("MISSION_CURRENT"), mission, home,
                            data.get("track_estimated"), wp_radius, last_s)
     waypoints = tuple(
-        Waypoint(seq, GeoPoint(item[2], item[3]), item[4] if item[4] > 0 else wp_radius)
-        for seq, item in sorted(mission.items()) if seq > 0 and int(item[1]) in _NAV_COMMANDS_WITH_POSITION
+        Waypoint(seq, GeoPoint(item.lat_deg, item.lon_deg), _radius_m(item, wp_radius))
+        for seq, item in sorted(mission.items()) if seq > 0 and item.command in _NAV_COMMANDS_WITH_POSITION
     )
     return RunData(name=name, source="tlog", duration_s=last_s, tracking=tuple((l.start_s, l.end_s) for l in legs),
                    legs=legs, waypoints=waypoints, home=home, problems=tuple(problems),
                    **{k: v for k, v in data.items() if v is not None})
 
 
-def _legs_from_tlog(heartbeats: list, currents: list, mission: dict[int, tuple], home: GeoPoint | None,
-                    track: Track | None, wp_radius_m: float, end_s: float) -> tuple[LegSpan, ...]:
+def _radius_m(item: MissionItemRow, wp_radius_m: float) -> float:
+    """The item's acceptance radius, or ``wp_radius_m`` when it gives none."""
+    return item.acceptance_radius_m if item.acceptance_radius_m > 0 else wp_radius_m
+
+
+def _legs_from_tlog(heartbeats: list[HeartbeatRow], currents: list[MissionCurrentRow],
+                    mission: dict[int, MissionItemRow], home: GeoPoint | None, track: Track | None,
+                    wp_radius_m: float, end_s: float) -> tuple[LegSpan, ...]:
     """Legs from the modes (AUTO, RTL while armed), MISSION_CURRENT and the mission items."""
-    hb_t = np.array([row[0] for row in heartbeats])
-    hb_mode = np.array([row[4] for row in heartbeats])
-    hb_armed = np.array([int(row[3]) & mavlink.MAV_MODE_FLAG_SAFETY_ARMED != 0 for row in heartbeats])
-    cur_t = np.array([row[0] for row in currents]) if currents else np.empty(0)
-    cur_seq = np.array([row[1] for row in currents]) if currents else np.empty(0)
+    hb_t = np.array([row.time_s for row in heartbeats])
+    hb_mode = np.array([row.custom_mode for row in heartbeats])
+    hb_armed = np.array([int(row.base_mode) & mavlink.MAV_MODE_FLAG_SAFETY_ARMED != 0 for row in heartbeats])
+    cur_t = np.array([row.time_s for row in currents]) if currents else np.empty(0)
+    cur_seq = np.array([row.seq for row in currents]) if currents else np.empty(0)
     instants = sorted(set(hb_t.tolist()) | set(cur_t.tolist()))
 
     def target_at(at_s: float) -> tuple[int, GeoPoint, float] | None:
@@ -482,11 +445,11 @@ def _legs_from_tlog(heartbeats: list, currents: list, mission: dict[int, tuple],
         item = mission.get(int(seq)) if math.isfinite(seq) else None
         if item is None:
             return None
-        if int(item[1]) == mavlink.MAV_CMD_NAV_RETURN_TO_LAUNCH:
+        if item.command == mavlink.MAV_CMD_NAV_RETURN_TO_LAUNCH:
             return (int(seq), home, wp_radius_m) if home is not None else None
-        if int(item[1]) not in _NAV_COMMANDS_WITH_POSITION:
+        if item.command not in _NAV_COMMANDS_WITH_POSITION:
             return None
-        return int(seq), GeoPoint(item[2], item[3]), item[4] if item[4] > 0 else wp_radius_m
+        return int(seq), GeoPoint(item.lat_deg, item.lon_deg), _radius_m(item, wp_radius_m)
 
     spans: list[list] = []  # [target, start, follows another leg, end]
     current = None

@@ -9,7 +9,7 @@ and a tlog of PX4's or ArduPilot's SITL carries the same kinds of messages.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from typing import NamedTuple
 
 from mavboat.mavlink import mavlink
 
@@ -17,14 +17,13 @@ TRUTH_MESSAGE_TYPES = ("HIL_STATE_QUATERNION", "SIM_STATE", "SIMSTATE")
 """Messages that carry a simulator's ground truth (mavboat's sitl, PX4's, ArduPilot's SITL), best first."""
 
 
-@dataclass(frozen=True)
-class TruthSample:
+class TruthSample(NamedTuple):
     """The true state of the boat at one instant (SI units, NED world, FRD body).
 
     Attributes
     ----------
     time_s : float
-        Simulation time, s.
+        When, s: simulation time, or whatever clock the reader puts it on.
     lat_deg, lon_deg : float
         Position, degrees (WGS-84).
     roll_rad, pitch_rad, yaw_rad : float
@@ -61,12 +60,32 @@ def euler_from_quaternion(w: float, x: float, y: float, z: float) -> tuple[float
     return roll, pitch, yaw
 
 
+def truth_from_message(msg: mavlink.MAVLink_message, time_s: float) -> TruthSample | None:
+    """The true state a truth message carries (one of ``TRUTH_MESSAGE_TYPES``) at ``time_s``; None for others.
+
+    SIM_STATE: degrees (degE7 in lat_int/lon_int when set), m/s. SIMSTATE (ArduPilot's):
+    degE7, no velocity (NaN).
+    """
+    kind = msg.get_type()
+    if kind == "HIL_STATE_QUATERNION":
+        return _from_hil_state(msg, time_s)
+    if kind == "SIM_STATE":
+        lat = msg.lat_int / 1e7 if getattr(msg, "lat_int", 0) else msg.lat
+        lon = msg.lon_int / 1e7 if getattr(msg, "lon_int", 0) else msg.lon
+        return TruthSample(time_s, lat, lon, msg.roll, msg.pitch, msg.yaw, msg.vn, msg.ve, msg.zgyro)
+    if kind == "SIMSTATE":
+        return TruthSample(time_s, msg.lat / 1e7, msg.lng / 1e7, msg.roll, msg.pitch, msg.yaw, math.nan, math.nan,
+                           msg.zgyro)
+    return None
+
+
 def truth_from_hil_state(msg: mavlink.MAVLink_message) -> TruthSample:
-    """HIL_STATE_QUATERNION (degE7, cm/s; true_airspeed carries the speed through the water)."""
-    w, x, y, z = msg.attitude_quaternion
-    roll, pitch, yaw = euler_from_quaternion(w, x, y, z)
-    return TruthSample(
-        time_s=msg.time_usec * 1e-6, lat_deg=msg.lat / 1e7, lon_deg=msg.lon / 1e7,
-        roll_rad=roll, pitch_rad=pitch, yaw_rad=yaw, vel_north_m_s=msg.vx * 0.01, vel_east_m_s=msg.vy * 0.01,
-        yaw_rate_rad_s=msg.yawspeed, water_speed_m_s=msg.true_airspeed * 0.01,
-    )
+    """HIL_STATE_QUATERNION's true state, at the simulation time it carries."""
+    return _from_hil_state(msg, msg.time_usec * 1e-6)
+
+
+def _from_hil_state(msg: mavlink.MAVLink_message, time_s: float) -> TruthSample:
+    """HIL_STATE_QUATERNION (degE7, cm/s; true_airspeed carries the speed through the water) at ``time_s``."""
+    roll, pitch, yaw = euler_from_quaternion(*msg.attitude_quaternion)
+    return TruthSample(time_s, msg.lat / 1e7, msg.lon / 1e7, roll, pitch, yaw, msg.vx * 0.01, msg.vy * 0.01,
+                       msg.yawspeed, msg.true_airspeed * 0.01)
