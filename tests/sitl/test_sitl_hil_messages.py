@@ -8,6 +8,12 @@ from sitl.battery import BatteryReading
 from sitl.gps import FIX_TYPE_NO_FIX, GpsReading
 from sitl.hil import commands_from_controls, time_usec
 from sitl.hil_messages import (
+    BatteryStatusFields,
+    HilGpsFields,
+    HilRcInputsRawFields,
+    HilSensorFields,
+    HilStateQuaternionFields,
+    SimStateFields,
     battery_status,
     hil_gps,
     hil_rc_inputs_raw,
@@ -27,6 +33,22 @@ def _round_trip(message: mavlink.MAVLink_message) -> mavlink.MAVLink_message:
     decoded = mavlink.MAVLink(None).parse_char(message.pack(packer))
     assert decoded is not None and decoded.get_srcSystem() == 3 and decoded.get_srcComponent() == 25
     return decoded
+
+
+@pytest.mark.parametrize(
+    "record, message_class",
+    [
+        (HilSensorFields, mavlink.MAVLink_hil_sensor_message),
+        (HilGpsFields, mavlink.MAVLink_hil_gps_message),
+        (HilRcInputsRawFields, mavlink.MAVLink_hil_rc_inputs_raw_message),
+        (BatteryStatusFields, mavlink.MAVLink_battery_status_message),
+        (HilStateQuaternionFields, mavlink.MAVLink_hil_state_quaternion_message),
+        (SimStateFields, mavlink.MAVLink_sim_state_message),
+    ],
+)
+def test_each_payload_record_has_one_field_per_wire_value(record: type, message_class: type) -> None:
+    flat_count = sum(max(length, 1) for length in message_class.array_lengths)
+    assert len(record._fields) == flat_count
 
 
 @pytest.mark.parametrize(
