@@ -18,6 +18,8 @@ FIX_TYPE_NO_FIX = 1
 """GPS_FIX_TYPE_NO_FIX: the receiver talks but has no position."""
 FIX_TYPE_3D = 3
 """GPS_FIX_TYPE_3D_FIX."""
+FIX_TYPE_RTK_FIXED = 6
+"""GPS_FIX_TYPE_RTK_FIXED: carrier-phase ambiguities resolved, centimetre-level."""
 
 
 @dataclass(frozen=True)
@@ -44,6 +46,8 @@ class GpsParams:
     """Start of an outage (None: from the start if lost_until_s is set, else never)."""
     lost_until_s: float | None = None
     """End of the outage (None: never recovers once lost)."""
+    fix_type: int = FIX_TYPE_3D
+    """GPS_FIX_TYPE reported while the fix is good (3 = standalone 3D, 6 = RTK fixed)."""
 
     def is_lost(self, time_s: float) -> bool:
         """True while the scenario cuts the GPS."""
@@ -54,6 +58,14 @@ class GpsParams:
         return after_start and before_end
 
 
+RTK_FIXED = GpsParams(
+    horizontal_sigma_m=0.01, vertical_sigma_m=0.02, correlation_time_s=300.0, white_sigma_m=0.005,
+    velocity_sigma_m_s=0.02, latency_s=0.05, latency_jitter_s=0.005, satellites=18, fix_type=FIX_TYPE_RTK_FIXED,
+)
+"""An RTK-fixed receiver (u-blox ZED-F9P class): about 1 cm horizontal, 2 cm vertical, 50 ms
+latency. A scenario with ``[gps] fix_type = 6`` starts from these values."""
+
+
 @dataclass(frozen=True, slots=True)
 class GpsReading:
     """One fix, as the receiver reports it (NaN where a no-fix report has no value)."""
@@ -61,7 +73,7 @@ class GpsReading:
     time_s: float
     """Simulation time when the fix is reported (the data are latency older)."""
     fix_type: int
-    """MAVLink GPS_FIX_TYPE: 3 = 3D fix, 1 = no fix."""
+    """MAVLink GPS_FIX_TYPE: 3 = 3D fix, 6 = RTK fixed, 1 = no fix."""
     lat_deg: float
     lon_deg: float
     alt_m: float
@@ -136,5 +148,5 @@ class GpsReceiver:
         vel_sigma = params.velocity_sigma_m_s
         velocity = (vn + vel_sigma * noise[6], ve + vel_sigma * noise[7], vd + vel_sigma * noise[8])
         return GpsReading(
-            time_s, FIX_TYPE_3D, lat_deg, lon_deg, alt_m, velocity, params.satellites, self._eph_m, self._epv_m
+            time_s, params.fix_type, lat_deg, lon_deg, alt_m, velocity, params.satellites, self._eph_m, self._epv_m
         )

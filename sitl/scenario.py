@@ -14,7 +14,8 @@ Schema (all sections optional)::
     [waves]    height_m, period_s, from_deg
     [gps]      lost_from_s, lost_until_s, horizontal_sigma_m, vertical_sigma_m,
                correlation_time_s, white_sigma_m, velocity_sigma_m_s, latency_s,
-               latency_jitter_s, satellites
+               latency_jitter_s, satellites, fix_type (3 = 3D, the default; 6 = RTK fixed,
+               which starts the other keys from centimetre-level values)
     [battery]  initial_charge (0..1), capacity_mah
     [mag]      hard_iron_mG [x, y, z], soft_iron [[3], [3], [3]], motor_mG_per_A [x, y, z],
                noise_mG, decimal_year
@@ -34,7 +35,7 @@ from sitl.battery import BatteryParams
 from sitl.constants import GRAVITY_M_S2
 from sitl.environment import Current, Wind
 from sitl.frames import Matrix3, Vector3, wrap_pi
-from sitl.gps import GpsParams
+from sitl.gps import FIX_TYPE_3D, FIX_TYPE_RTK_FIXED, RTK_FIXED, GpsParams
 from sitl.imu import ImuParams
 from sitl.magnetometer import MagnetometerParams
 from sitl.rc import CHANNEL_COUNT, RcEvent, RcParams
@@ -195,6 +196,11 @@ def _parse_gps(table: "_Table", defaults: GpsParams) -> GpsParams:
     lost_until_s = table.optional_number("lost_until_s", minimum=0.0)
     if lost_from_s is not None and lost_until_s is not None and lost_until_s <= lost_from_s:
         table.fail("lost_until_s", f"must be later than lost_from_s ({lost_from_s}), got {lost_until_s}")
+    fix_type = table.integer("fix_type", defaults.fix_type, minimum=FIX_TYPE_3D, maximum=FIX_TYPE_RTK_FIXED)
+    if fix_type not in (FIX_TYPE_3D, FIX_TYPE_RTK_FIXED):
+        table.fail("fix_type", f"must be {FIX_TYPE_3D} (3D) or {FIX_TYPE_RTK_FIXED} (RTK fixed), got {fix_type}")
+    if fix_type == FIX_TYPE_RTK_FIXED and defaults.fix_type != FIX_TYPE_RTK_FIXED:
+        defaults = RTK_FIXED
     gps = GpsParams(
         horizontal_sigma_m=table.number("horizontal_sigma_m", defaults.horizontal_sigma_m, minimum=0.0, maximum=100.0),
         vertical_sigma_m=table.number("vertical_sigma_m", defaults.vertical_sigma_m, minimum=0.0, maximum=100.0),
@@ -208,6 +214,7 @@ def _parse_gps(table: "_Table", defaults: GpsParams) -> GpsParams:
         satellites=table.integer("satellites", defaults.satellites, minimum=0, maximum=40),
         lost_from_s=lost_from_s,
         lost_until_s=lost_until_s,
+        fix_type=fix_type,
     )
     table.finish()
     return gps

@@ -7,9 +7,9 @@ import numpy as np
 import pytest
 
 from sitl.geodesy import LocalFrame
-from sitl.gps import FIX_TYPE_3D, FIX_TYPE_NO_FIX, GpsParams, GpsReceiver
+from sitl.gps import FIX_TYPE_3D, FIX_TYPE_NO_FIX, FIX_TYPE_RTK_FIXED, GpsParams, GpsReceiver
 from sitl.noise import NoiseSource
-from sitl.scenario import Scenario
+from sitl.scenario import Scenario, parse_scenario
 from sitl.simulation import Simulation
 from sitl.waves import WaveParams
 
@@ -118,3 +118,22 @@ def test_outage_reports_no_fix_between_the_scenario_times() -> None:
 def test_outage_window_edges(lost_from_s: float | None, lost_until_s: float | None, expected: list[bool]) -> None:
     params = GpsParams(lost_from_s=lost_from_s, lost_until_s=lost_until_s)
     assert [params.is_lost(3.0), params.is_lost(7.0)] == expected
+
+
+def test_rtk_fixed_scenario_reports_fix_type_6_with_centimetre_errors() -> None:
+    params = parse_scenario({"gps": {"fix_type": 6}}).gps
+    assert params.fix_type == FIX_TYPE_RTK_FIXED
+    noise = NoiseSource(np.random.default_rng(3))
+    receiver = GpsReceiver(params, FRAME, DT, FIX_PERIOD, noise.normals(3))
+    receiver.record(0.0, 0.0, 0.0, (0.0, 0.0, 0.0))
+    fixes = [receiver.fix(i * FIX_PERIOD, noise.normals(GpsReceiver.NOISE_DRAWS)) for i in range(2000)]
+    assert {fix.fix_type for fix in fixes} == {FIX_TYPE_RTK_FIXED}
+    horizontal = np.array([FRAME.to_local(f.lat_deg, f.lon_deg, f.alt_m)[:2] for f in fixes])
+    assert np.abs(horizontal).max() < 0.06
+
+
+def test_rtk_fixed_scenario_keeps_the_keys_it_gives() -> None:
+    params = parse_scenario({"gps": {"fix_type": 6, "horizontal_sigma_m": 0.03}}).gps
+    assert params.horizontal_sigma_m == 0.03
+    assert params.white_sigma_m == 0.005
+    assert parse_scenario({}).gps.fix_type == FIX_TYPE_3D
