@@ -31,10 +31,14 @@ import subprocess
 import sys
 import tempfile
 import time
+from pathlib import Path
 
-import mavboat  # noqa: F401
-from mavboat.mavlink import DIALECT, mavutil
-from sitl.hil import DEFAULT_FRAME_STEPS
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))
+
+import mavboat  # noqa: E402, F401
+from mavboat.mavlink import DIALECT, mavutil  # noqa: E402
+from sitl.hil import DEFAULT_FRAME_STEPS  # noqa: E402
 
 _CLOCK_TICKS = os.sysconf("SC_CLK_TCK")
 DEFAULT_LOCKSTEP_MS = DEFAULT_FRAME_STEPS * 10
@@ -153,7 +157,7 @@ def closed_loop(speedup: float, wall_s: float, core: int | None = None, lockstep
             [sys.executable, "-m", "mavboat", "--log-level", "WARNING", "sitl", "--speedup", str(speedup),
              "--out", f"udpout:127.0.0.1:{gcs_port}", "--out", f"udpout:127.0.0.1:{second_port}",
              "--state-dir", state_dir, "--lockstep-ms", str(lockstep_ms)],
-            stdin=subprocess.DEVNULL, preexec_fn=_pin(core),
+            stdin=subprocess.DEVNULL, preexec_fn=_pin(core), cwd=ROOT,
         )
         try:
             started = _wait_sim_time(gcs, second, 30.0)
@@ -200,6 +204,7 @@ def _median_run(runs: list[dict[str, float]], key: str) -> tuple[dict[str, float
 
 
 def main(argv: list[str] | None = None) -> int:
+    """Run the three measurements and print them beside their baselines; returns 0."""
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--seconds", type=float, default=10.0, help="wall time of each closed-loop run at --speedup 0")
     parser.add_argument("--real-seconds", type=float, default=30.0,

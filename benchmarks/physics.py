@@ -1,27 +1,36 @@
-"""`python -m sitl.bench`: per-step cost of the simulator side of the HIL loop.
+"""``python benchmarks/physics.py``: per-step cost of the simulator side of the HIL loop, printed, never asserted.
 
-Prints microseconds per 0.01 s step for (1) the boat physics alone, (2) the sensors on top
-of it (the whole Simulation.step), and (3) the full HIL side: HilRunner's loop itself,
-building and framing every message it sends to the vehicle and the truth endpoint and
-parsing the vehicle's answers, against stand-in links that answer at once (the sockets'
-system calls are excluded: benchmarks/realtime.py measures the whole process). Commands
-sweep the rudder and throttle so that every branch runs.
+Prints the cost of a 0.01 s step for (1) the boat physics alone, the baseline, (2) the
+sensors on top of it (the whole Simulation.step), and (3) the full HIL side: HilRunner's
+loop itself, building and framing every message it sends to the vehicle and the truth
+endpoint and parsing the vehicle's answers, against stand-in links that answer at once
+(the sockets' system calls are excluded: benchmarks/realtime.py measures the whole
+process); (2) and (3) also as ratios to the baseline. Commands sweep the rudder and
+throttle so that every branch runs.
 """
+
+from __future__ import annotations
 
 import argparse
 import math
+import sys
 import time
 from collections.abc import Callable
+from pathlib import Path
 
-import numpy as np
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))
 
-from sitl.boat import Boat, BoatParams, Environment
-from sitl.hil import DEFAULT_FRAME_STEPS, HilRunner, time_usec
-from sitl.hil_messages import mavlink
-from sitl.mavlink_wire import Mavlink2Writer
-from sitl.noise import NoiseSource
-from sitl.scenario import SCENARIO_DIR, load_scenario
-from sitl.simulation import DT_S, Simulation
+import numpy as np  # noqa: E402
+
+from benchmarks.figures import Cost, print_against_baseline  # noqa: E402
+from sitl.boat import Boat, BoatParams, Environment  # noqa: E402
+from sitl.hil import DEFAULT_FRAME_STEPS, HilRunner, time_usec  # noqa: E402
+from sitl.hil_messages import mavlink  # noqa: E402
+from sitl.mavlink_wire import Mavlink2Writer  # noqa: E402
+from sitl.noise import NoiseSource  # noqa: E402
+from sitl.scenario import SCENARIO_DIR, load_scenario  # noqa: E402
+from sitl.simulation import DT_S, Simulation  # noqa: E402
 
 
 def _commands(step: int) -> tuple[float, float]:
@@ -66,15 +75,15 @@ def _replies(steps: int) -> list[bytes]:
     return replies
 
 
-def _microseconds_per_step(run: Callable[[int], None], steps: int) -> float:
+def _seconds_per_step(run: Callable[[int], None], steps: int) -> float:
     start = time.perf_counter()
     run(steps)
-    return (time.perf_counter() - start) / steps * 1e6
+    return (time.perf_counter() - start) / steps
 
 
-def main(argv: list[str] | None = None) -> None:
-    """Run the three timings and print them."""
-    parser = argparse.ArgumentParser(prog="python -m sitl.bench", description=__doc__.splitlines()[0])
+def main(argv: list[str] | None = None) -> int:
+    """Run the three timings and print them, against the baseline; returns 0."""
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--steps", type=int, default=20000, help="steps per timing (default 20000)")
     parser.add_argument("--scenario", default=str(SCENARIO_DIR / "current_and_wind.toml"))
     args = parser.parse_args(argv)
@@ -100,14 +109,13 @@ def main(argv: list[str] | None = None) -> None:
     def hil_side(steps: int) -> None:
         runner.run(max_steps=steps)
 
-    print(f"sitl per-step cost, {args.steps} steps of {DT_S * 1e3:.0f} ms, scenario {args.scenario}")
-    for label, run in (
-        ("physics (Boat.step)", physics),
-        ("physics + sensors (Simulation.step)", sensors),
-        ("full HIL side (HilRunner, links stubbed)", hil_side),
-    ):
-        print(f"  {label:<40} {_microseconds_per_step(run, args.steps):7.1f} us/step")
+    baseline = Cost("physics (Boat.step)", _seconds_per_step(physics, args.steps))
+    costs = [Cost("physics + sensors (Simulation.step)", _seconds_per_step(sensors, args.steps)),
+             Cost("full HIL side (HilRunner, links stubbed)", _seconds_per_step(hil_side, args.steps))]
+    print_against_baseline(f"sitl per-step cost, {args.steps} steps of {DT_S * 1e3:.0f} ms, scenario {args.scenario}",
+                           baseline, costs)
+    return 0
 
 
 if __name__ == "__main__":
-    main()
+    raise SystemExit(main())
