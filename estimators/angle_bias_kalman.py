@@ -14,7 +14,7 @@ filterpy's ``KalmanFilter`` carries them out. Several channels run as one
 block-diagonal filterpy filter (state [angle_0, bias_0, angle_1, bias_1, ...]):
 mathematically identical to independent filters, since every matrix stays block
 diagonal. filterpy's cost is mostly per call, not per state: one 6-state
-predict+update costs about what one 2-state one does (``python -m estimators.bench``).
+predict+update costs about what one 2-state one does (``python benchmarks/estimator.py``).
 
 filterpy's per-call overhead is kept down without changing its arithmetic:
 

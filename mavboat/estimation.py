@@ -13,7 +13,7 @@ import math
 from datetime import datetime, timezone
 from typing import Protocol
 
-from estimators.declination import decimal_year, declination_rad
+from estimators.declination import decimal_year, geomagnetic_field
 from estimators.base import AttitudeEstimate
 from estimators.seed_attitude import SeedAttitudeConfig, SeedAttitudeEstimator
 from mavboat.params import ParamRegistry, ParamSpec, ParamType
@@ -126,10 +126,14 @@ class CompassGpsEstimator:
                                                self._declination_in_use_rad)
 
     def on_gps(self, fix: GpsFix) -> None:
-        """Keep the latest fix; the first good one fixes the declination."""
+        """Keep the latest fix; its velocity corrects the accelerometer in turns; the first good
+        one fixes the declination and the field strength the compass gate expects."""
         self._gps = fix
+        self._attitude.set_ground_velocity(fix.vel_ned_m_s[:2] if fix.has_fix else None)
         if fix.has_fix and self._wmm_declination_rad is None:
-            self._wmm_declination_rad = declination_rad(fix.lat_deg, fix.lon_deg, fix.alt_m, self._year)
+            field = geomagnetic_field(fix.lat_deg, fix.lon_deg, fix.alt_m, self._year)
+            self._wmm_declination_rad = field.declination_rad
+            self._attitude.expect_field(field.total_t)
             self._choose_declination()
 
     def position_ok(self, now_s: float) -> bool:
@@ -172,7 +176,11 @@ def mavboat_estimator(params: ParamRegistry, date: datetime | None = None) -> Co
 
 def seed_estimator(params: ParamRegistry, date: datetime | None = None) -> CompassGpsEstimator:
     """EST_TYPE 1: the thesis' estimation: its three filters and constants, its tilt projection
-    (cross terms dropped), its hard-iron-only calibration (COMPASS_OFS_*), its two-sphere compass
-    gate and its fixed +2 deg declination wherever the boat is."""
-    attitude = SeedAttitudeEstimator(SeedAttitudeConfig(tilt_compensation="seed"))
+    (cross terms dropped), the accelerometer taken as gravity alone in turns, its hard-iron-only
+    calibration (COMPASS_OFS_*) and its fixed +2 deg declination wherever the boat is.
+
+    Its two-sphere compass gate keeps the thesis' proportions but is centred on the local field
+    strength (the thesis set it for Italy's 47 uT: taken literally it rejects the Earth's field
+    in Sydney, the Andes or Alaska, and the boat could never arm there)."""
+    attitude = SeedAttitudeEstimator(SeedAttitudeConfig(tilt_compensation="seed", centripetal_correction=False))
     return CompassGpsEstimator(params, attitude, date, fixed_declination_rad=SEED_DECLINATION_RAD)

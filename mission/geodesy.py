@@ -36,6 +36,12 @@ class GeoPoint:
     lon_deg: float
 
 
+def navigable(lat_deg: float, lon_deg: float) -> bool:
+    """True for a finite latitude/longitude a local frame can steer to: off the poles, where
+    east (and so a heading or a leg) is undefined, and longitude within [-180, 180]."""
+    return math.isfinite(lat_deg) and math.isfinite(lon_deg) and -90.0 < lat_deg < 90.0 and -180.0 <= lon_deg <= 180.0
+
+
 def wrap_pi(angle_rad: float) -> float:
     """Wrap an angle to (-pi, pi] radians (so -pi becomes +pi)."""
     wrapped = math.remainder(angle_rad, 2.0 * math.pi)

@@ -11,7 +11,7 @@ interface in lockstep (sitl.hil); ``Simulation`` steps it in-process:
     sim.imu(), sim.gps(), sim.rc(), sim.battery(), sim.truth()
 
 ``python -m sitl.identify`` measures the model (speed, turning circles, Nomoto K and T);
-``python -m sitl.bench`` times it. This package imports nothing of mavboat, mission or
+``python benchmarks/physics.py`` times it. This package imports nothing of mavboat, mission or
 estimators: it is the hardware.
 """
 

@@ -23,14 +23,23 @@ PARAMS = (
 )
 
 
+def longitude_difference_deg(boat: GeoPoint, target: GeoPoint) -> float:
+    """Target minus boat longitude the short way round, in (-180, 180] degrees.
+
+    The thesis subtracted raw longitudes, which sails round the world at the 180th meridian:
+    an accident of its place, not its algorithm.
+    """
+    return math.remainder(target.lon_deg - boat.lon_deg, 360.0)
+
+
 def seed_bearing_rad(boat: GeoPoint, target: GeoPoint) -> float:
     """The seed's bearing: atan2 of raw degree differences (no cos(latitude) on longitude)."""
-    return math.atan2(target.lon_deg - boat.lon_deg, target.lat_deg - boat.lat_deg)
+    return math.atan2(longitude_difference_deg(boat, target), target.lat_deg - boat.lat_deg)
 
 
 def seed_box_reached(boat: GeoPoint, target: GeoPoint, box_deg: float) -> bool:
     """The seed's arrival: both degree differences within the box."""
-    return abs(target.lat_deg - boat.lat_deg) <= box_deg and abs(target.lon_deg - boat.lon_deg) <= box_deg
+    return abs(target.lat_deg - boat.lat_deg) <= box_deg and abs(longitude_difference_deg(boat, target)) <= box_deg
 
 
 class SeedNavigator:
@@ -50,5 +59,5 @@ class SeedNavigator:
         bearing = seed_bearing_rad(boat, leg.target)
         # distance for the logs only, in metres on a sphere (the seed itself had none)
         north = math.radians(leg.target.lat_deg - boat.lat_deg) * 6_371_000.0
-        east = math.radians(leg.target.lon_deg - boat.lon_deg) * 6_371_000.0 * math.cos(math.radians(boat.lat_deg))
+        east = math.radians(longitude_difference_deg(boat, leg.target)) * 6_371_000.0 * math.cos(math.radians(boat.lat_deg))
         return Guidance(bearing, leg.speed_m_s, math.hypot(north, east), math.nan, bearing)

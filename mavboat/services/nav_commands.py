@@ -11,7 +11,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 from mission.errors import MissionError
-from mission.geodesy import GeoPoint
+from mission.geodesy import GeoPoint, navigable
 from mission.items import Mission, MissionItem, MissionType
 from mavboat.clock import Clock
 from mavboat.fence_check import FenceCheck
@@ -111,7 +111,7 @@ class NavCommands:
     def _reposition(self, request: CommandRequest) -> CommandResult:
         ctx = self._ctx
         lat, lon = request.lat_deg, request.lon_deg
-        if lat is None or lon is None or not (-90 <= lat <= 90 and -180 <= lon <= 180):
+        if lat is None or lon is None or not navigable(lat, lon):
             return CommandResult(mavlink.MAV_RESULT_DENIED, "reposition: invalid position")
         change_mode = int(request.param(2) or 0) & mavlink.MAV_DO_REPOSITION_FLAGS_CHANGE_MODE
         if ctx.state.mode.number != ModeNumber.GUIDED:
@@ -158,7 +158,7 @@ class NavCommands:
         ctx = self._ctx
         if ctx.state.mode.number != ModeNumber.GUIDED:
             return "not in GUIDED"
-        if not (-90 <= lat_deg <= 90 and -180 <= lon_deg <= 180):
+        if not navigable(lat_deg, lon_deg):
             return "go to: invalid position"
         if ctx.fence.excludes(GeoPoint(lat_deg, lon_deg)):
             return "go to: target outside the fence"

@@ -11,6 +11,7 @@ from __future__ import annotations
 from collections.abc import Callable
 from dataclasses import dataclass
 
+from mission.geodesy import navigable
 from mavboat.arming import Arming
 from mavboat.link.router import Router
 from mavboat.mavlink import mavlink
@@ -109,7 +110,7 @@ class VehicleCommands:
             state.home_set_explicitly = True
             return ACCEPTED
         lat, lon = request.lat_deg, request.lon_deg
-        if lat is None or lon is None or not (-90 <= lat <= 90 and -180 <= lon <= 180) or (lat == 0 and lon == 0):
+        if lat is None or lon is None or not navigable(lat, lon) or (lat == 0 and lon == 0):
             return CommandResult(mavlink.MAV_RESULT_DENIED, "set home: invalid position")
         alt = request.param(7)
         if alt is not None and not HOME_ALT_MIN_M <= alt <= HOME_ALT_MAX_M:

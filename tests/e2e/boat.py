@@ -51,7 +51,7 @@ def yaw_from_quaternion(w: float, x: float, y: float, z: float) -> float:
 def north_east_m(lat0_deg: float, lon0_deg: float, lat_deg: float, lon_deg: float) -> tuple[float, float]:
     """Offset of (lat, lon) from (lat0, lon0) in metres north and east (flat Earth, tens of metres)."""
     north_m = math.radians(lat_deg - lat0_deg) * EARTH_RADIUS_M
-    east_m = math.radians(lon_deg - lon0_deg) * EARTH_RADIUS_M * math.cos(math.radians(lat0_deg))
+    east_m = math.radians(math.remainder(lon_deg - lon0_deg, 360.0)) * EARTH_RADIUS_M * math.cos(math.radians(lat0_deg))
     return north_m, east_m
 
 

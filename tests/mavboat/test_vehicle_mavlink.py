@@ -236,3 +236,15 @@ def test_garbage_on_the_link_is_survived(bench):
     bench.command(31999)
     assert bench.receive("COMMAND_ACK").result == mavlink.MAV_RESULT_UNSUPPORTED
     assert bench.router.endpoints[0].stats.bad > 0
+
+
+@pytest.mark.parametrize("lat_deg", [90.0, -90.0])
+def test_a_home_or_a_target_at_a_pole_is_denied_and_the_boat_keeps_its_home(bench, lat_deg):
+    bench.run(1.0)
+    home = bench.vehicle.state.home
+    bench.command(mavlink.MAV_CMD_DO_SET_HOME, 0, 0, 0, 0, lat_deg, 10.0, 0)
+    assert bench.receive("COMMAND_ACK").result == mavlink.MAV_RESULT_DENIED
+    bench.command(mavlink.MAV_CMD_DO_REPOSITION, -1, mavlink.MAV_DO_REPOSITION_FLAGS_CHANGE_MODE, 0, 0, lat_deg, 10.0, 0)
+    assert bench.receive("COMMAND_ACK").result == mavlink.MAV_RESULT_DENIED
+    bench.run(0.5)
+    assert bench.vehicle.state.home == home

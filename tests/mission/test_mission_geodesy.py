@@ -139,3 +139,11 @@ def test_local_frame_wraps_longitude_across_the_antimeridian() -> None:
 def test_local_frame_refuses_an_origin_it_cannot_use(lat: float, lon: float) -> None:
     with pytest.raises(ValueError, match="LocalFrame origin"):
         LocalFrame(lat, lon)
+
+
+def test_navigable_points_are_finite_and_off_the_poles():
+    from mission.geodesy import navigable
+
+    assert navigable(-33.7952, 150.9983) and navigable(89.999, 180.0) and navigable(-89.999, -180.0)
+    assert not navigable(90.0, 0.0) and not navigable(-90.0, 10.0)
+    assert not navigable(10.0, 180.5) and not navigable(float("nan"), 0.0) and not navigable(0.0, float("inf"))

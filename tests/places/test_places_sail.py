@@ -90,16 +90,7 @@ def sail(place: Place, state_dir) -> Voyage:
     return voyage
 
 
-_WAITING_FOR_THE_VELOCITY = pytest.mark.xfail(
-    strict=True,
-    reason="at 71 N the field dips 81 deg: the compass needs the tilt without the turn's centripetal "
-           "acceleration, which the attitude filter removes once the vehicle passes it the GPS velocity "
-           "(SeedAttitudeEstimator.set_ground_velocity)")
-SAILED = [pytest.param(place, id=place.name, marks=[_WAITING_FOR_THE_VELOCITY] if place is UTQIAGVIK else [])
-          for place in PLACES]
-
-
-@pytest.mark.parametrize("place", SAILED)
+@pytest.mark.parametrize("place", PLACES, ids=[place.name for place in PLACES])
 def test_the_square_is_sailed_in_order_through_every_corner_and_home(place: Place, tmp_path):
     voyage = sail(place, tmp_path)
     corners = place.square()
