@@ -16,7 +16,7 @@ import os
 import select
 import time
 import uuid
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Callable
 
@@ -28,6 +28,7 @@ from mavboat.fence_check import FenceCheck
 from mavboat.hal.base import Backend
 from mavboat.helm import CONTROL_RATE_HZ, Helm
 from mavboat.link.router import Router
+from mavboat.loop_stats import LoopStats
 from mavboat.mission_runner import MissionContext, MissionRunner
 from mavboat.modes.base import ModeContext
 from mavboat.modes.switch import ModeSwitch
@@ -59,27 +60,6 @@ class VehicleConfig:
     sysid: int = 1
     compid: int = 1
     state_dir: Path = Path("state")
-
-
-@dataclass
-class LoopStats:
-    """The process's share of a core over the last second of wall time, for SYS_STATUS load.
-
-    Read from the process CPU clock once a second, not around each iteration: two clock
-    reads per lockstep frame were a measurable part of the loop.
-    """
-
-    window_start_cpu_s: float = field(default_factory=time.process_time)
-    window_start_wall_s: float = field(default_factory=time.monotonic)
-    load_permille: float = 0.0
-
-    def roll(self, wall_s: float) -> None:
-        """Close the window at ``wall_s`` (monotonic seconds) and open the next."""
-        cpu_s = time.process_time()
-        elapsed_s = wall_s - self.window_start_wall_s
-        if elapsed_s > 0.0:
-            self.load_permille = 1000.0 * (cpu_s - self.window_start_cpu_s) / elapsed_s
-        self.window_start_cpu_s, self.window_start_wall_s = cpu_s, wall_s
 
 
 class Vehicle:
