@@ -75,7 +75,8 @@ def main(argv: list[str] | None = None) -> int:
         except OSError as exc:
             print(f"first_heartbeat: cannot listen on 127.0.0.1:{args.port}: {exc}", file=sys.stderr)
             return 2
-        process = subprocess.Popen(command, stdin=subprocess.DEVNULL, stdout=sys.stderr, start_new_session=True)
+        # The command's output to file descriptor 2, our stderr: stdout holds the figure alone.
+        process = subprocess.Popen(command, stdin=subprocess.DEVNULL, stdout=2, start_new_session=True)
         try:
             seconds = wait_for_heartbeat(sock, process, args.timeout)
         finally:

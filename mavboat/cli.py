@@ -86,9 +86,11 @@ def build_parser() -> argparse.ArgumentParser:
     sitl.add_argument("--log-dir", type=Path, default=None,
                       help="where each run's log folder goes (default: STATE_DIR/logs)")
 
-    params = sub.add_parser("params", help="show, load or save the persisted parameters (boat not running)")
-    params.add_argument("action", choices=("show", "load", "save"))
-    params.add_argument("file", nargs="?", type=Path, help="the .parm / .param / QGC file to load or save")
+    params = sub.add_parser("params", help="show, load or save the persisted parameters (boat not running), "
+                                           "or write the parameter reference (doc)")
+    params.add_argument("action", choices=("show", "load", "save", "doc"))
+    params.add_argument("file", nargs="?", type=Path,
+                        help="the .parm / .param / QGC file to load or save; for doc, the markdown file (default stdout)")
     params.add_argument("--state-dir", type=Path, default=Path("state"))
     params.add_argument("--format", choices=("parm", "qgc"), default=None,
                         help="file format for save (default: qgc for *.params, else parm)")
@@ -186,6 +188,8 @@ def run_params(args: argparse.Namespace) -> int:
 
     if args.action == "show":
         return param_files.show(args.state_dir)
+    if args.action == "doc":
+        return write_param_doc(args.file)
     if args.file is None:
         raise UsageError(f"params {args.action}: a file is needed")
     if args.action == "load":
@@ -194,6 +198,20 @@ def run_params(args: argparse.Namespace) -> int:
         return param_files.load(args.state_dir, args.file)
     fmt = args.format or ("qgc" if args.file.suffix == ".params" else "parm")
     return param_files.save(args.state_dir, args.file, fmt, args.sysid)
+
+
+def write_param_doc(path: Path | None) -> int:
+    """The ``params doc`` action: the parameter reference to ``path``, or to stdout without one."""
+    from mavboat.param_docs import parameter_reference
+    from mavboat.parameters import declared_params
+
+    text = parameter_reference(declared_params())
+    if path is None:
+        print(text, end="")
+    else:
+        path.write_text(text, encoding="utf-8")
+        print(f"parameter reference written to {path}")
+    return 0
 
 
 def main(argv: list[str] | None = None) -> int:
