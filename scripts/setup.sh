@@ -30,7 +30,7 @@ done
 if "$install"; then
     wanted="$(echo $extras)"  # "plot dev"
     spec="${wanted:+[${wanted// /,}]}"  # "[plot,dev]"
-    echo "setting up $venv: installing mavboat$spec (under a minute on a first run) ..." >&2
+    echo "setting up $venv: installing mavboat$spec ..." >&2
     "$venv/bin/python" -m pip install --quiet --upgrade pip >&2
     "$venv/bin/python" -m pip install --quiet -e "$root$spec" >&2
     echo "$hash $wanted" > "$stamp"
