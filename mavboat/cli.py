@@ -16,6 +16,7 @@ from pathlib import Path
 
 from mavboat import __version__
 from mavboat.launcher import DEFAULT_LOCKSTEP_MS, DEFAULT_OUTPUTS, LaunchError, SitlOptions, run_sitl
+from mavboat.state import HOME_ALT_MAX_M, HOME_ALT_MIN_M
 
 NEGATIVE_VALUE = re.compile(r"-\.?\d")
 """A token that starts like a negative number (``-33.79,151.0,0,0``): a value, never an option."""
@@ -47,11 +48,11 @@ def parse_home(text: str) -> tuple[float, float, float, float]:
         raise UsageError(f"--home {text!r}: every field must be a number") from None
     if not all(math.isfinite(v) for v in (lat, lon, alt, heading)):
         raise UsageError(f"--home {text!r}: every field must be finite")
-    if not -90.0 <= lat <= 90.0:
-        raise UsageError(f"--home: latitude {lat} outside -90..90")
+    if not -90.0 < lat < 90.0:
+        raise UsageError(f"--home: latitude {lat} must lie strictly between -90 and 90 (no heading at a pole)")
     if not -180.0 <= lon <= 180.0:
         raise UsageError(f"--home: longitude {lon} outside -180..180")
-    if not -500.0 <= alt <= 9000.0:
+    if not HOME_ALT_MIN_M <= alt <= HOME_ALT_MAX_M:
         raise UsageError(f"--home: altitude {alt} m is not a lake's")
     return lat, lon, alt, heading % 360.0
 
