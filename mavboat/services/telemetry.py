@@ -9,16 +9,13 @@ from __future__ import annotations
 
 import logging
 import math
-from typing import TYPE_CHECKING, Callable
+from typing import Callable
 
 from mavboat import __version__
 from mavboat.link.endpoint import Endpoint
 from mavboat.link.router import Router
 from mavboat.mavlink import mavlink
 from mavboat.services.commands import ACCEPTED, CommandRequest, CommandResult, CommandService
-
-if TYPE_CHECKING:
-    from mavboat.vehicle import Vehicle
 
 logger = logging.getLogger(__name__)
 
