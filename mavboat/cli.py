@@ -97,7 +97,34 @@ def build_parser() -> argparse.ArgumentParser:
                         help="file format for save (default: qgc for *.params, else parm)")
     params.add_argument("--sysid", type=int, default=1, help="vehicle id written in a QGC file")
     _add_log_commands(sub)
+    _add_signing_command(sub)
     return parser
+
+
+# ---------------------------------------------------------------- signing key (issue 16)
+def _add_signing_command(sub) -> None:
+    """The ``signing`` sub-command."""
+    signing = sub.add_parser("signing", help="set, clear or show the MAVLink signing key (boat not running)")
+    signing.add_argument("action", choices=("set", "clear", "show"))
+    signing.add_argument("passphrase", nargs="?", default=None,
+                         help="for set: the passphrase (as MAVProxy's 'signing setup'); without one, a random one is made and printed")
+    signing.add_argument("--state-dir", type=Path, default=Path("state"))
+
+
+def run_signing(args: argparse.Namespace) -> int:
+    """The ``signing`` sub-command: what was done on stdout."""
+    from mavboat.signing_command import SigningCommandError, clear_key, set_key, show_key
+
+    try:
+        if args.action == "set":
+            print(set_key(args.state_dir, args.passphrase))
+        elif args.action == "clear":
+            print(clear_key(args.state_dir))
+        else:
+            print(show_key(args.state_dir))
+    except SigningCommandError as exc:
+        raise UsageError(str(exc)) from None
+    return 0
 
 
 # ---------------------------------------------------------------- run logs (issue 5)
@@ -228,6 +255,8 @@ def main(argv: list[str] | None = None) -> int:
             return run_plot(args)
         if args.command == "replay":
             return run_replay(args)
+        if args.command == "signing":
+            return run_signing(args)
     except UsageError as exc:
         print(f"mavboat: error: {exc}", file=sys.stderr)
         return 2

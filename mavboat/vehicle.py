@@ -42,6 +42,7 @@ from mavboat.services.mission_service import MissionService
 from mavboat.services.nav_commands import NavCommands, NavContext
 from mavboat.services.param_service import ParamService
 from mavboat.services.reports import ReportContext, nav_controller_output, register_reports
+from mavboat.services.signing_service import SigningService
 from mavboat.services.statustext import StatusText
 from mavboat.services.telemetry import Telemetry
 from mavboat.services.vehicle_commands import VehicleCommandContext, VehicleCommands
@@ -84,6 +85,7 @@ class Vehicle:
         state = self.state = VehicleState()
         self.status = StatusText(router)
         self.commands = CommandService(router, self.status.send)
+        self.signing = SigningService(router, config.state_dir, self.params, self.commands, self.status)
         self.telemetry = Telemetry(router, self.commands)
         self.param_service = ParamService(router, self.params, self.status.warning)
         self.ftp = FtpNak(router)

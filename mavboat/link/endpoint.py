@@ -8,6 +8,7 @@ device as ``/dev/ttyUSB0`` or ``/dev/ttyUSB0,57600`` (57600 baud by default).
 from __future__ import annotations
 
 import errno
+import ipaddress
 import logging
 from dataclasses import dataclass, field
 
@@ -57,6 +58,14 @@ def _check_url(url: str, allow_any_port: bool = False) -> tuple[str, int | None]
         f"{url}: not a connection string (use udpout:HOST:PORT, udpin:HOST:PORT, "
         "tcpin:HOST:PORT or a serial device such as /dev/ttyUSB0,57600)"
     )
+
+
+def _is_loopback_host(host: str) -> bool:
+    """True for 127.0.0.0/8 and ::1 (written as addresses, or as localhost)."""
+    try:
+        return host == "localhost" or ipaddress.ip_address(host).is_loopback
+    except ValueError:
+        return False
 
 
 @dataclass
@@ -112,7 +121,22 @@ class Endpoint:
         except Exception as exc:  # pyserial and socket.gaierror land here
             raise LinkError(f"{url}: {exc}") from None
         conn.mav.robust_parsing = True
+        host = url.split(":")[1]
+        if url.startswith("udpout:") and _is_loopback_host(host):
+            try:  # bound to loopback, only this machine can answer on it
+                conn.port.bind((host, 0))
+            except OSError as exc:
+                logger.debug("%s: not bound to loopback: %s", url, exc)
         return cls(url=url, conn=conn, index=index, encoder=FrameEncoder(sysid, compid))
+
+    @property
+    def is_loopback(self) -> bool:
+        """True when only this machine can reach the link: its socket is bound to 127.0.0.1 or ::1."""
+        sock = getattr(self.conn, "port", None)
+        try:
+            return sock is not None and _is_loopback_host(sock.getsockname()[0])
+        except (OSError, AttributeError, TypeError, IndexError):
+            return False
 
     @property
     def fd(self) -> int | None:

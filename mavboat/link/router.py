@@ -7,6 +7,7 @@ from collections import defaultdict
 from typing import Callable, Iterable, Sequence
 
 from mavboat.link.endpoint import Endpoint
+from mavboat.link.signing import Verdict
 from mavboat.link.wire import MessagePayloads
 from mavboat.mavlink import mavlink
 
@@ -15,6 +16,8 @@ logger = logging.getLogger(__name__)
 _CRC_EXTRA_BYTES = tuple(bytes((value,)) for value in range(256))
 
 Handler = Callable[[Endpoint, mavlink.MAVLink_message], None]
+Gate = Callable[[Endpoint, mavlink.MAVLink_message], Verdict]
+"""Judges each received message (the signing gate): refused, harmless (unsigned) or accepted."""
 Tap = Callable[[str, Endpoint | None, mavlink.MAVLink_message, bytes | None], None]
 """(direction "in" or "out", the link or None for several, the message, the frame sent or None)."""
 
@@ -48,13 +51,21 @@ class Router:
         self.sysid = sysid
         self.compid = compid
         self._handlers: dict[str, list[Handler]] = defaultdict(list)
+        self._unsigned_handlers: dict[str, list[Handler]] = defaultdict(list)
+        self.gate: Gate | None = None
+        """With a gate, refused messages reach nobody, harmless ones only the taps and the unsigned handlers."""
         self.taps: list[Tap] = []
         self._payloads = MessagePayloads(sysid, compid)
         self.batch = _Batch(self)
 
-    def subscribe(self, msg_type: str, handler: Handler) -> None:
-        """Call ``handler(endpoint, msg)`` for every received message of ``msg_type``."""
+    def subscribe(self, msg_type: str, handler: Handler, unsigned: bool = False) -> None:
+        """Call ``handler(endpoint, msg)`` for every received message of ``msg_type`` the gate accepts.
+
+        ``unsigned``: also for the harmless ones it lets in unsigned (the handler must not act on them).
+        """
         self._handlers[msg_type].append(handler)
+        if unsigned:
+            self._unsigned_handlers[msg_type].append(handler)
 
     def fds(self) -> list[int]:
         """Descriptors of the links that can be waited on (a TCP link's changes when a client connects)."""
@@ -74,9 +85,13 @@ class Router:
                 for msg in ep.receive():
                     if msg.get_srcSystem() == self.sysid and msg.get_srcComponent() == self.compid:
                         continue  # our own packets echoed back by a loop in the network
+                    verdict = Verdict.ACCEPT if self.gate is None else self.gate(ep, msg)
+                    if verdict is Verdict.REJECT:
+                        continue
                     for tap in self.taps:
                         tap("in", ep, msg, None)
-                    for handler in self._handlers.get(msg.get_type(), ()):
+                    handlers = self._handlers if verdict is Verdict.ACCEPT else self._unsigned_handlers
+                    for handler in handlers.get(msg.get_type(), ()):
                         try:
                             handler(ep, msg)
                         except Exception:

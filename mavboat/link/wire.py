@@ -20,7 +20,7 @@ from __future__ import annotations
 import mmap
 import struct
 from collections import namedtuple
-from collections.abc import Iterable, Mapping
+from collections.abc import Callable, Iterable, Mapping
 from dataclasses import dataclass
 from operator import attrgetter
 
@@ -190,23 +190,27 @@ class FrameSplitter:
 class FrameEncoder:
     """Packs payloads into MAVLink 2 frames as one sender (system, component), numbering them.
 
-    The frames are the ones pymavlink's ``MAVLink.send`` makes, byte for byte (unsigned,
-    trailing zero bytes of the payload dropped but one), at a fraction of its cost.
+    The frames are the ones pymavlink's ``MAVLink.send`` makes, byte for byte (trailing zero
+    bytes of the payload dropped but one; signed when given a ``signer``), at a fraction of its cost.
     """
 
     def __init__(self, sysid: int, compid: int) -> None:
         self.sysid = sysid
         self.compid = compid
         self._seq = 0
+        self.signer: Callable[[bytes], bytes] | None = None
+        """With a signer, frames are signed: it gives the 13 signature bytes of the frame so far."""
 
     def frame(self, msgid: int, crc_extra_byte: bytes, payload: bytes) -> bytes:
         """The next frame carrying ``payload`` (already ``trimmed``) of message ``msgid``."""
-        header = _V2_HEADER_STRUCT.pack(MAVLINK2_MAGIC, len(payload), 0, 0, self._seq, self.sysid, self.compid,
-                                        msgid & 0xFFFF, msgid >> 16)
+        signer = self.signer
+        header = _V2_HEADER_STRUCT.pack(MAVLINK2_MAGIC, len(payload), 0 if signer is None else _INCOMPAT_SIGNED, 0,
+                                        self._seq, self.sysid, self.compid, msgid & 0xFFFF, msgid >> 16)
         self._seq = (self._seq + 1) & 0xFF
         body = header + payload
         crc = mcrf4xx(crc_extra_byte, mcrf4xx(body[1:]))
-        return body + crc.to_bytes(2, "little")
+        framed = body + crc.to_bytes(2, "little")
+        return framed if signer is None else framed + signer(framed)
 
 
 def trimmed(payload: bytes) -> bytes:
