@@ -128,6 +128,7 @@ class Vehicle:
         self.scheduler.add("control", CONTROL_RATE_HZ, self._control_step, budget_s=0.002)
         self.scheduler.add("health", 10.0, self.arming.update_health, budget_s=0.001)
         self.scheduler.add("missions", 10.0, self._mission_step, budget_s=0.002)
+        self.scheduler.add("transfers", CONTROL_RATE_HZ, self.mission_service.update, budget_s=0.0005)
         self.scheduler.add("failsafe", 10.0, self.failsafes.update, budget_s=0.001)
         self.scheduler.add("params", CONTROL_RATE_HZ, self.param_service.update, budget_s=0.002)
         self.scheduler.add("telemetry", CONTROL_RATE_HZ, self.telemetry.update, budget_s=0.003)
@@ -204,7 +205,6 @@ class Vehicle:
         return False
 
     def _mission_step(self, now_s: float) -> None:
-        self.mission_service.update(now_s)
         self.nav_commands.check_rc_switch(now_s)
 
     def _navigation_step(self, now_s: float) -> None:

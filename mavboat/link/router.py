@@ -7,6 +7,7 @@ from collections import defaultdict
 from typing import Callable, Iterable, Sequence
 
 from mavboat.link.endpoint import Endpoint
+from mavboat.link.sequence import SequenceFilter
 from mavboat.link.signing import Verdict
 from mavboat.link.wire import MessagePayloads
 from mavboat.mavlink import mavlink
@@ -54,6 +55,8 @@ class Router:
         self._unsigned_handlers: dict[str, list[Handler]] = defaultdict(list)
         self.gate: Gate | None = None
         """With a gate, refused messages reach nobody, harmless ones only the taps and the unsigned handlers."""
+        self.sequences = SequenceFilter()
+        """Drops frames a radio repeated or delivered late (before the gate: a signed copy is no forgery)."""
         self.taps: list[Tap] = []
         self._payloads = MessagePayloads(sysid, compid)
         self.batch = _Batch(self)
@@ -85,6 +88,8 @@ class Router:
                 for msg in ep.receive():
                     if msg.get_srcSystem() == self.sysid and msg.get_srcComponent() == self.compid:
                         continue  # our own packets echoed back by a loop in the network
+                    if not self.sequences.fresh(ep.index, msg.get_srcSystem(), msg.get_srcComponent(), msg.get_seq()):
+                        continue
                     verdict = Verdict.ACCEPT if self.gate is None else self.gate(ep, msg)
                     if verdict is Verdict.REJECT:
                         continue

@@ -1,9 +1,15 @@
 """The mission microservice: upload, download, clear and set-current for mission, fence and rally.
 
 Follows the MAVLink mission protocol: an upload is driven by the vehicle (MISSION_COUNT in,
-MISSION_REQUEST_INT out per item, MISSION_ACK at the end), re-requesting after 1 s and
-giving up after 5 tries. The legacy float MISSION_ITEM and MISSION_REQUEST are accepted and
-answered in kind. One upload at a time: a second uploader is DENIED. Every item is validated
+MISSION_REQUEST_INT out per item, MISSION_ACK at the end). A missing item is asked for again
+after the link's measured round trip and four times its variation (TCP's retransmission timer,
+RFC 6298), within 0.1-1 s (0.5 s before the first measure); a round trip more than twice the
+shortest seen is left out (the ground station's own retry answered it), and the
+upload is given up after 5 s without an item: on a lossy radio a fixed count of tries would
+fail most long uploads (at 30 % loss each way, 5 tries lose one of 30 items). A repeated last
+item (its ACK was lost) is answered with the same ACK again. The legacy float MISSION_ITEM and
+MISSION_REQUEST are accepted and answered in kind. One upload at a time: a second uploader (or
+its MISSION_CLEAR_ALL) is DENIED, the transfer in progress goes on. Every item is validated
 as it arrives and the whole list at the end; only a complete, valid list replaces the
 accepted one, and it is persisted atomically before it is acknowledged. Item 0 of a MISSION
 is home (ArduPilot convention): an uploaded item 0 is stored but home does not move, and a
@@ -33,8 +39,12 @@ from mavboat.state import Home
 logger = logging.getLogger(__name__)
 
 MAX_ITEMS = 700
-RETRY_INTERVAL_S = 1.0
-MAX_TRIES = 5
+FIRST_RETRY_S = 0.5
+RETRY_MIN_S, RETRY_MAX_S = 0.1, 1.0
+MAX_SILENCE_S = 5.0
+"""An upload with no item for this long is given up."""
+REPEAT_ACK_S = 5.0
+"""For this long after an upload ends, its last item sent again is answered with the same ACK."""
 _FLOAT_FRAMES = {  # MISSION_ITEM (float) frames and their _INT twins are the same frames here
     mavlink.MAV_FRAME_GLOBAL_INT: mavlink.MAV_FRAME_GLOBAL,
     mavlink.MAV_FRAME_GLOBAL_RELATIVE_ALT_INT: mavlink.MAV_FRAME_GLOBAL_RELATIVE_ALT,
@@ -54,7 +64,38 @@ class _Upload:
     items: list[MissionItem]
     legacy: bool
     last_request_s: float
-    tries: int = 1
+    last_item_s: float
+    retry_s: float = FIRST_RETRY_S
+    smoothed_rtt_s: float | None = None
+    rtt_variation_s: float = 0.0
+    shortest_rtt_s: float = math.inf
+    repeated: bool = False
+
+    def took_item(self, now_s: float) -> None:
+        """An item arrived: measure the round trip (only of a request sent once) and set the retry time."""
+        sample = now_s - self.last_request_s
+        self.shortest_rtt_s = min(self.shortest_rtt_s, sample)
+        if not self.repeated and sample <= 2.0 * self.shortest_rtt_s:
+            if self.smoothed_rtt_s is None or self.smoothed_rtt_s > 2.0 * self.shortest_rtt_s:
+                self.smoothed_rtt_s, self.rtt_variation_s = sample, sample / 2.0
+            else:
+                self.rtt_variation_s = 0.75 * self.rtt_variation_s + 0.25 * abs(self.smoothed_rtt_s - sample)
+                self.smoothed_rtt_s = 0.875 * self.smoothed_rtt_s + 0.125 * sample
+            retry_s = self.smoothed_rtt_s + 4.0 * self.rtt_variation_s
+            self.retry_s = min(max(retry_s, RETRY_MIN_S), RETRY_MAX_S)
+        self.last_item_s = now_s
+
+
+@dataclass(frozen=True)
+class _Finished:
+    """The end of the last upload: its last item sent again gets this ACK again."""
+
+    endpoint: Endpoint
+    partner: tuple[int, int]
+    mission_type: MissionType
+    last_seq: int
+    result: int
+    at_s: float
 
 
 def item_from_message(msg: mavlink.MAVLink_message, mission_type: MissionType) -> MissionItem:
@@ -91,6 +132,7 @@ class MissionService:
         self._on_change = on_change
         self._warn = warn
         self._upload: _Upload | None = None
+        self._finished: _Finished | None = None
         self.missions: dict[MissionType, Mission] = {t: Mission.empty(t) for t in MissionType}
         stored = store.load_all()
         for problem in stored.problems:
@@ -139,15 +181,13 @@ class MissionService:
         if upload is None:
             return
         wall = self._link_clock.now_s()
-        if wall - upload.last_request_s < RETRY_INTERVAL_S:
-            return
-        if upload.tries >= MAX_TRIES:
+        if wall - upload.last_item_s >= MAX_SILENCE_S:
             self._upload = None
             self._warn(f"mission upload timed out at item {len(upload.items)}")
             self._send_ack(upload.endpoint, upload.partner, upload.mission_type, mavlink.MAV_MISSION_OPERATION_CANCELLED)
             return
-        upload.tries += 1
-        self._request_next(upload)
+        if wall - upload.last_request_s >= upload.retry_s:
+            self._request_next(upload, repeat=True)
 
     # -------------------------------------------------------------- upload
     def _on_count(self, ep: Endpoint, msg) -> None:
@@ -164,13 +204,18 @@ class MissionService:
             self._accept(Mission.empty(mission_type))
             self._send_ack(ep, partner, mission_type, mavlink.MAV_MISSION_ACCEPTED)
             return
+        upload = self._upload
+        if upload is not None and not upload.items and (upload.count, upload.mission_type) == (msg.count, mission_type):
+            self._request_next(upload, repeat=True)  # the same count again: our first request was lost
+            return
         if msg.count > MAX_ITEMS:
             self._upload = None
             self._send_ack(ep, partner, mission_type, mavlink.MAV_MISSION_NO_SPACE)
             self._warn(f"mission refused: {msg.count} items, at most {MAX_ITEMS}")
             return
-        self._upload = _Upload(ep, partner, mission_type, msg.count, [], legacy=False,
-                               last_request_s=self._link_clock.now_s())
+        now = self._link_clock.now_s()
+        self._upload = _Upload(ep, partner, mission_type, msg.count, [], legacy=False, last_request_s=now,
+                               last_item_s=now)
         self._request_next(self._upload)
 
     def _on_item(self, ep: Endpoint, msg) -> None:
@@ -180,7 +225,12 @@ class MissionService:
         partner = (msg.get_srcSystem(), msg.get_srcComponent())
         mission_type = MissionType(msg.mission_type) if msg.mission_type in (0, 1, 2) else None
         if upload is None or upload.partner != partner or upload.endpoint is not ep:
-            if mission_type is not None:
+            finished = self._finished
+            if (upload is None and finished is not None and (finished.endpoint, finished.partner) == (ep, partner)
+                    and msg.seq == finished.last_seq and mission_type == finished.mission_type
+                    and self._link_clock.now_s() - finished.at_s < REPEAT_ACK_S):
+                self._send_ack(ep, partner, mission_type, finished.result)  # our ACK was lost
+            elif mission_type is not None:
                 self._send_ack(ep, partner, mission_type, mavlink.MAV_MISSION_DENIED)
             return
         if mission_type != upload.mission_type:
@@ -189,7 +239,7 @@ class MissionService:
         expected = len(upload.items)
         if msg.seq != expected:
             if msg.seq > expected:
-                self._request_next(upload)  # out of order: ask again for the one we need
+                self._request_next(upload, repeat=True)  # out of order: ask again for the one we need
             return  # a duplicate of an item already taken
         upload.legacy = msg.get_type() == "MISSION_ITEM"
         try:
@@ -200,28 +250,32 @@ class MissionService:
             self._fail(upload, error.result, error.message)
             return
         upload.items.append(item)
-        upload.tries = 1
+        upload.took_item(self._link_clock.now_s())
         if len(upload.items) < upload.count:
             self._request_next(upload)
             return
         self._upload = None
-        mission = Mission(tuple(upload.items), upload.mission_type)
+        result = self._complete(Mission(tuple(upload.items), upload.mission_type))
+        self._finished = _Finished(ep, partner, upload.mission_type, upload.count - 1, result, self._link_clock.now_s())
+        self._send_ack(ep, partner, upload.mission_type, result)
+
+    def _complete(self, mission: Mission) -> int:
+        """Validate and install a whole uploaded list; the MAV_MISSION_RESULT to answer."""
         try:
             validate_mission(mission)
         except MissionError as error:
             self._warn(error.message)
-            self._send_ack(ep, partner, upload.mission_type, error.result)
-            return
+            return error.result
         try:
             self._accept(mission)
         except OSError as error:
             logger.error("cannot persist the mission: %s", error)
             self._warn("mission not saved: storage error")
-            self._send_ack(ep, partner, upload.mission_type, mavlink.MAV_MISSION_ERROR)
-            return
-        self._send_ack(ep, partner, upload.mission_type, mavlink.MAV_MISSION_ACCEPTED)
+            return mavlink.MAV_MISSION_ERROR
+        return mavlink.MAV_MISSION_ACCEPTED
 
-    def _request_next(self, upload: _Upload) -> None:
+    def _request_next(self, upload: _Upload, repeat: bool = False) -> None:
+        upload.repeated = repeat
         seq = len(upload.items)
         target_system, target_component = upload.partner
         if upload.legacy:
@@ -264,7 +318,13 @@ class MissionService:
         mission_type = self._addressed(ep, msg)
         if mission_type is None:
             return
-        if self._upload is not None and self._upload.mission_type == mission_type:
+        partner = (msg.get_srcSystem(), msg.get_srcComponent())
+        upload = self._upload
+        if upload is not None and (upload.partner != partner or upload.endpoint is not ep):
+            self._send_ack(ep, partner, mission_type, mavlink.MAV_MISSION_DENIED)
+            self._warn("mission clear refused: another ground station is uploading")
+            return
+        if upload is not None and upload.mission_type == mission_type:
             self._upload = None
         self._accept(Mission.empty(mission_type))
         self._send_ack(ep, (msg.get_srcSystem(), msg.get_srcComponent()), mission_type, mavlink.MAV_MISSION_ACCEPTED)

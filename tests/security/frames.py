@@ -11,10 +11,15 @@ GCS_SYSID, GCS_COMPID = 255, 190
 
 
 class Sender:
-    """Packs messages as one ground station: unsigned, or signed with ``key`` from ``timestamp``."""
+    """Packs messages as one ground station: unsigned, or signed with ``key`` from ``timestamp``.
+
+    ``follows``: the MAVLink object of the ground station this one speaks as, whose frame
+    numbers it continues (a frame numbered as one already sent is dropped as a repeat).
+    """
 
     def __init__(self, key: bytes | None = None, link_id: int = 0, timestamp: int | None = None,
-                 sysid: int = GCS_SYSID, compid: int = GCS_COMPID) -> None:
+                 sysid: int = GCS_SYSID, compid: int = GCS_COMPID, follows: mavlink.MAVLink | None = None) -> None:
+        self.follows = follows
         self.mav = mavlink.MAVLink(None, srcSystem=sysid, srcComponent=compid)
         if key is not None:
             self.mav.signing.secret_key = key
@@ -24,12 +29,18 @@ class Sender:
 
     def frame(self, msg: mavlink.MAVLink_message) -> bytes:
         """The frame of ``msg`` (the signing timestamp moves on by one per frame)."""
-        return bytes(msg.pack(self.mav))
+        if self.follows is not None:
+            self.mav.seq = self.follows.seq
+        frame = bytes(msg.pack(self.mav))
+        self.mav.seq = (self.mav.seq + 1) & 0xFF  # as MAVLink.send numbers its frames
+        if self.follows is not None:
+            self.follows.seq = self.mav.seq
+        return frame
 
 
 def mavlink1_frame(command: int, *params: float) -> bytes:
-    """A MAVLink 1 COMMAND_LONG from the ground station (MAVLink 1 cannot be signed)."""
-    mav = mavlink1.MAVLink(None, srcSystem=GCS_SYSID, srcComponent=GCS_COMPID)
+    """A MAVLink 1 COMMAND_LONG from a ground station of its own (MAVLink 1 cannot be signed)."""
+    mav = mavlink1.MAVLink(None, srcSystem=GCS_SYSID - 1, srcComponent=GCS_COMPID)
     values = list(params) + [0.0] * (7 - len(params))
     return bytes(mavlink1.MAVLink_command_long_message(1, 1, command, 0, *values).pack(mav))
 

@@ -7,6 +7,7 @@ import stat
 
 import pytest
 
+from mavboat.link.sequence import SequenceFilter
 from mavboat.link.signature import KEY_BYTES, signature_fields, tag_matches, timestamp_now
 from mavboat.mavlink import mavlink
 from mavboat.modes import ModeNumber
@@ -67,38 +68,43 @@ def test_unsigned_command_is_refused_counted_and_not_acted_upon(signed_bench):
 
 
 def test_command_signed_with_the_key_is_obeyed(signed_bench):
-    send_raw(signed_bench, Sender(KEY).frame(set_mode(ModeNumber.HOLD)))
+    send_raw(signed_bench, Sender(KEY, follows=signed_bench.gcs.mav).frame(set_mode(ModeNumber.HOLD)))
     assert signed_bench.vehicle.state.mode.number == ModeNumber.HOLD
     assert signed_bench.receive("COMMAND_ACK").result == mavlink.MAV_RESULT_ACCEPTED
 
 
 def test_command_signed_with_another_key_is_refused_as_forged(signed_bench):
-    send_raw(signed_bench, Sender(OTHER_KEY).frame(set_mode(ModeNumber.HOLD)))
+    send_raw(signed_bench, Sender(OTHER_KEY, follows=signed_bench.gcs.mav).frame(set_mode(ModeNumber.HOLD)))
     assert signed_bench.vehicle.state.mode.number == ModeNumber.MANUAL
     assert refused(signed_bench, "bad signature") == 1
 
 
-def test_replayed_frame_is_refused(signed_bench):
-    sender = Sender(KEY)
+def test_replayed_frame_is_refused_once_its_number_is_forgotten_too(signed_bench):
+    wall = [0.0]
+    signed_bench.router.sequences = SequenceFilter(clock=lambda: wall[0])
+    sender = Sender(KEY, follows=signed_bench.gcs.mav)
     to_hold = sender.frame(set_mode(ModeNumber.HOLD))
     send_raw(signed_bench, to_hold)
     send_raw(signed_bench, sender.frame(set_mode(ModeNumber.MANUAL)))
-    send_raw(signed_bench, to_hold)
+    send_raw(signed_bench, to_hold)  # at once: a late copy, by its frame number
+    assert signed_bench.router.sequences.counts.late == 1
+    wall[0] += 60.0
+    send_raw(signed_bench, to_hold)  # a minute on: a replay, by its signature's timestamp
     assert signed_bench.vehicle.state.mode.number == ModeNumber.MANUAL
     assert refused(signed_bench, "replay") == 1
 
 
 def test_new_stream_a_minute_behind_is_refused_as_stale(signed_bench):
-    old = Sender(KEY, link_id=7, timestamp=timestamp_now() - 120 * 100_000)
+    old = Sender(KEY, link_id=7, timestamp=timestamp_now() - 120 * 100_000, follows=signed_bench.gcs.mav)
     send_raw(signed_bench, old.frame(set_mode(ModeNumber.HOLD)))
     assert signed_bench.vehicle.state.mode.number == ModeNumber.MANUAL
     assert refused(signed_bench, "stale") == 1
 
 
 def test_forged_far_future_timestamp_does_not_lock_the_stream_out(signed_bench):
-    forged = Sender(OTHER_KEY, timestamp=timestamp_now() + 10**12)
+    forged = Sender(OTHER_KEY, timestamp=timestamp_now() + 10**12, follows=signed_bench.gcs.mav)
     send_raw(signed_bench, forged.frame(set_mode(ModeNumber.HOLD)))
-    send_raw(signed_bench, Sender(KEY).frame(set_mode(ModeNumber.HOLD)))
+    send_raw(signed_bench, Sender(KEY, follows=signed_bench.gcs.mav).frame(set_mode(ModeNumber.HOLD)))
     assert signed_bench.vehicle.state.mode.number == ModeNumber.HOLD
 
 
@@ -155,7 +161,7 @@ def test_setup_signing_is_refused_from_a_link_others_can_reach_while_no_key_is_s
 def test_key_is_changed_or_cleared_only_by_a_signed_setup_signing(signed_bench, tmp_path):
     signed_bench.send(setup_signing(OTHER_KEY))
     assert load_key(tmp_path).key == KEY
-    send_raw(signed_bench, Sender(KEY).frame(setup_signing(bytes(KEY_BYTES))))
+    send_raw(signed_bench, Sender(KEY, follows=signed_bench.gcs.mav).frame(setup_signing(bytes(KEY_BYTES))))
     assert load_key(tmp_path) is None and not signed_bench.vehicle.signing.gate.enabled
 
 
@@ -165,7 +171,7 @@ def test_key_is_loaded_at_start(tmp_path):
     try:
         bench.send(set_mode(ModeNumber.HOLD))
         assert bench.vehicle.state.mode.number == ModeNumber.MANUAL
-        send_raw(bench, Sender(KEY).frame(set_mode(ModeNumber.HOLD)))
+        send_raw(bench, Sender(KEY, follows=bench.gcs.mav).frame(set_mode(ModeNumber.HOLD)))
         assert bench.vehicle.state.mode.number == ModeNumber.HOLD
     finally:
         bench.close()
@@ -186,7 +192,7 @@ def test_damaged_key_file_locks_the_boat_and_is_kept(tmp_path):
 
 def test_send_banner_reports_the_counters_by_reason(signed_bench):
     signed_bench.send(arm())
-    send_raw(signed_bench, Sender(KEY).frame(
+    send_raw(signed_bench, Sender(KEY, follows=signed_bench.gcs.mav).frame(
         mavlink.MAVLink_command_long_message(1, 1, mavlink.MAV_CMD_DO_SEND_BANNER, 0, 0, 0, 0, 0, 0, 0, 0)))
     text = signed_bench.receive("STATUSTEXT", condition=lambda m: "refused" in m.text)
     assert text is not None and "signing on" in text.text
