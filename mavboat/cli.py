@@ -98,7 +98,29 @@ def build_parser() -> argparse.ArgumentParser:
     params.add_argument("--sysid", type=int, default=1, help="vehicle id written in a QGC file")
     _add_log_commands(sub)
     _add_signing_command(sub)
+    _add_run_command(sub)
     return parser
+
+
+# ---------------------------------------------------------------- the real boat (issue 15)
+def _add_run_command(sub) -> None:
+    """The ``run`` sub-command."""
+    run = sub.add_parser("run", help="run the boat on its own GPS, IO board and radios (a hardware file)")
+    run.add_argument("--config", type=Path, required=True, metavar="BOAT_TOML",
+                     help="the hardware file: [gps], [io] and [[link]] (see docs/hardware.md)")
+    run.add_argument("--state-dir", type=Path, default=Path("state"), help="where parameters and missions persist")
+    run.add_argument("--log-dir", type=Path, default=None,
+                     help="where each run's log folder goes (default: STATE_DIR/logs)")
+    run.add_argument("--sysid", type=int, default=1, help="MAVLink system id (1-255)")
+
+
+def run_boat_command(args: argparse.Namespace) -> int:
+    """The ``run`` sub-command."""
+    from mavboat.hardware_launcher import RunOptions, run_boat
+
+    if not 1 <= args.sysid <= 255:
+        raise UsageError(f"--sysid {args.sysid}: must be 1-255")
+    return run_boat(RunOptions(args.config, args.state_dir, args.log_dir, args.sysid))
 
 
 # ---------------------------------------------------------------- signing key (issue 16)
@@ -257,6 +279,8 @@ def main(argv: list[str] | None = None) -> int:
             return run_replay(args)
         if args.command == "signing":
             return run_signing(args)
+        if args.command == "run":
+            return run_boat_command(args)
     except UsageError as exc:
         print(f"mavboat: error: {exc}", file=sys.stderr)
         return 2

@@ -20,7 +20,8 @@ from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 
-from mavboat.clock import SimClock
+from mavboat.clock import Clock, SimClock
+from mavboat.hal.base import Backend
 from mavboat.hal.sitl import HilBackend, HilLink
 from mavboat.link.endpoint import Endpoint, LinkError
 from mavboat.link.router import Router
@@ -162,7 +163,7 @@ def run_sitl(options: SitlOptions) -> int:
             raise LaunchError(_child_error(child, child_stderr))
         backend = HilBackend(hil)
         config = VehicleConfig(sysid=options.sysid, state_dir=options.state_dir)
-        vehicle = _recorded_vehicle(config, clock, backend, endpoints, options.sysid, recording)
+        vehicle = recorded_vehicle(config, clock, backend, endpoints, options.sysid, recording)
         print(f"mavboat: boat {options.sysid} sailing in SITL; ground stations on "
               + ", ".join(options.outputs) + f"; logs in {recording.folder}; Ctrl-C stops",
               file=sys.stderr, flush=True)
@@ -173,7 +174,7 @@ def run_sitl(options: SitlOptions) -> int:
             # on the same links; the simulated boat stays on the water meanwhile.
             vehicle.release()
             logger.info("rebooting")
-            vehicle = _recorded_vehicle(config, clock, backend, endpoints, options.sysid, recording)
+            vehicle = recorded_vehicle(config, clock, backend, endpoints, options.sysid, recording)
             vehicle.run(stop)
         if stopping["signal"] is None and child.poll() is not None:
             print(f"mavboat: simulator stopped: {_child_error(child, child_stderr)}", file=sys.stderr)
@@ -196,21 +197,27 @@ def run_sitl(options: SitlOptions) -> int:
 # ---------------------------------------------------------------- run logs (issue 5)
 def _start_recording(options: SitlOptions, clock: SimClock) -> SitlRecording:
     """The run folder, tlog and state log of this run, and where the simulator's log goes."""
-    root = options.log_dir if options.log_dir is not None else default_log_root(options.state_dir)
     recorded_options = {
         "home": options.home, "speedup": options.speedup,
         "scenario": str(options.scenario) if options.scenario else None, "outputs": list(options.outputs),
         "truth": options.truth, "state_dir": str(options.state_dir), "sysid": options.sysid, "seed": options.seed,
     }
+    return start_recording(options.log_dir, options.state_dir, clock, options.sysid, recorded_options)
+
+
+def start_recording(log_dir: Path | None, state_dir: Path, clock: Clock, sysid: int,
+                    recorded_options: dict) -> SitlRecording:
+    """The run folder under ``log_dir`` (or STATE_DIR/logs) with its logs; LaunchError naming the option if unwritable."""
+    root = log_dir if log_dir is not None else default_log_root(state_dir)
     try:
-        return SitlRecording(root, clock, options.sysid, recorded_options)
+        return SitlRecording(root, clock, sysid, recorded_options)
     except OSError as exc:
-        flag = "--log-dir" if options.log_dir is not None else "--state-dir"
+        flag = "--log-dir" if log_dir is not None else "--state-dir"
         raise LaunchError(f"{flag} {root}: cannot write the run logs: {exc.strerror or exc}") from None
 
 
-def _recorded_vehicle(config: VehicleConfig, clock: SimClock, backend: HilBackend, endpoints: list[Endpoint],
-                      sysid: int, recording: SitlRecording) -> Vehicle:
+def recorded_vehicle(config: VehicleConfig, clock: Clock, backend: Backend, endpoints: list[Endpoint],
+                     sysid: int, recording: SitlRecording) -> Vehicle:
     """A vehicle on a new router, both recorded from their first message."""
     router = Router(endpoints, sysid, 1)
     recording.attach_router(router)

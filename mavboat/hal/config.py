@@ -7,7 +7,7 @@ problem is one line naming the file, the key and what is wrong with it.
     port = "/dev/serial/by-id/usb-u-blox..."   # a symlink is followed again on each reconnect
     baud = 38400
     protocol = "nmea"                          # or "ubx"
-    latency_s = 0.1                            # fix time = arrival time - latency
+    latency_s = 0.0                            # fix time = arrival time - latency (serial path)
     antenna_offset_m = [0.3, 0.0, -0.5]        # forward, starboard, down of the IMU
 
     [io]
@@ -30,7 +30,7 @@ from typing import Any
 GPS_PROTOCOLS = ("nmea", "ubx")
 STANDARD_BAUDS = (4800, 9600, 19200, 38400, 57600, 115200, 230400, 460800, 921600)
 SERIAL_PREFIX = "serial:"
-DEFAULT_GPS_LATENCY_S = 0.1
+DEFAULT_GPS_LATENCY_S = 0.0
 MAX_GPS_LATENCY_S = 1.0
 MAX_ANTENNA_OFFSET_M = 20.0
 

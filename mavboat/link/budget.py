@@ -19,7 +19,7 @@ import struct
 import termios
 from collections.abc import Callable, Iterable
 
-from mavboat.link.endpoint import DEFAULT_SERIAL_BAUD, Endpoint
+from mavboat.link.endpoint import DEFAULT_SERIAL_BAUD, Endpoint, is_serial_url
 from mavboat.mavlink import mavlink
 
 BITS_PER_BYTE = 10
@@ -131,7 +131,7 @@ def queued_bytes(fd: int | None) -> int | None:
 
 def serial_baud(url: str) -> int | None:
     """The baud rate of a serial connection string (``/dev/ttyUSB0,57600``), None for a network one."""
-    if not (url.startswith("/dev/") or url.upper().startswith("COM")):
+    if not is_serial_url(url):
         return None
     _, _, baud = url.partition(",")
     return int(baud) if baud.isdigit() else DEFAULT_SERIAL_BAUD

@@ -40,6 +40,11 @@ def normalise_url(url: str) -> str:
     return url
 
 
+def is_serial_url(url: str) -> bool:
+    """True for a serial device: an absolute path (``/dev/ttyUSB0``, a ``/dev/serial/by-id`` link) or ``COMn``."""
+    return url.startswith("/") or url.upper().startswith("COM")
+
+
 def _check_url(url: str, allow_any_port: bool = False) -> tuple[str, int | None]:
     """Validate ``url``; return (device, baud) where baud is set for serial ports."""
     scheme, _, rest = url.partition(":")
@@ -49,7 +54,7 @@ def _check_url(url: str, allow_any_port: bool = False) -> tuple[str, int | None]
         if not host or not port.isdigit() or not lowest <= int(port) < 65536:
             raise LinkError(f"{url}: expected {scheme}:HOST:PORT with a port 1-65535")
         return url, None
-    if url.startswith("/dev/") or url.upper().startswith("COM"):
+    if is_serial_url(url):
         device, _, baud = url.partition(",")
         if baud and not baud.isdigit():
             raise LinkError(f"{url}: baud rate must be a whole number")
@@ -121,8 +126,8 @@ class Endpoint:
         except Exception as exc:  # pyserial and socket.gaierror land here
             raise LinkError(f"{url}: {exc}") from None
         conn.mav.robust_parsing = True
-        host = url.split(":")[1]
-        if url.startswith("udpout:") and _is_loopback_host(host):
+        host = url.split(":")[1] if url.startswith("udpout:") else ""  # a serial device has no host
+        if host and _is_loopback_host(host):
             try:  # bound to loopback, only this machine can answer on it
                 conn.port.bind((host, 0))
             except OSError as exc:

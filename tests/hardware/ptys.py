@@ -49,10 +49,14 @@ class Pty:
 
     def read(self) -> bytes:
         """What the program sent (b"" if nothing)."""
-        if self.fd is None:
+        return self.read_at_most(65536)
+
+    def read_at_most(self, count: int) -> bytes:
+        """Up to ``count`` bytes of what the program sent."""
+        if self.fd is None or count <= 0:
             return b""
         try:
-            return os.read(self.fd, 65536)
+            return os.read(self.fd, count)
         except (BlockingIOError, OSError):
             return b""
 
