@@ -16,7 +16,8 @@ from typing import Callable
 from mavboat.control.base import HeadingControl, SpeedControl
 from mavboat.control.speed import SeedSpeedPid, SpeedController
 from mavboat.control.steering import HeadingController, SeedRudderPid
-from mavboat.estimation import StateEstimator, mavboat_estimator, seed_estimator
+from mavboat.estimation import StateEstimator, seed_estimator
+from mavboat.estimation_fused import FusedEstimator
 from mavboat.navigation.base import Navigator
 from mavboat.navigation.line_of_sight import LineOfSightNavigator
 from mavboat.navigation.seed import SeedNavigator
@@ -26,7 +27,8 @@ MAVBOAT, SEED = 0, 1
 
 PARAMS = (
     ParamSpec("EST_TYPE", ParamType.INT8, MAVBOAT, MAVBOAT, SEED, "",
-              "State estimator: 0 = mavboat's (exact tilt compensation, World Magnetic Model), "
+              "State estimator: 0 = mavboat's (gyro-aided attitude with bias states, compass motor "
+              "compensation, World Magnetic Model, position/velocity Kalman filter), "
               "1 = the seed thesis' baseline (its tilt projection, fixed +2 deg declination); disarmed only"),
     ParamSpec("NAV_TYPE", ParamType.INT8, MAVBOAT, MAVBOAT, SEED, "",
               "Navigation and control: 0 = line-of-sight + PID (default), 1 = the seed thesis' baseline; "
@@ -52,7 +54,7 @@ def build_estimator(params: ParamRegistry, date: datetime | None = None) -> Stat
     """The estimator EST_TYPE selects (``date`` fixes the magnetic model's epoch; default now)."""
     if int(params["EST_TYPE"]) == SEED:
         return seed_estimator(params, date)
-    return mavboat_estimator(params, date)
+    return FusedEstimator(params, date)
 
 
 def build_guidance_control(params: ParamRegistry) -> GuidanceControl:

@@ -11,13 +11,14 @@ from __future__ import annotations
 
 import math
 from datetime import datetime, timezone
+from dataclasses import dataclass
 from typing import Protocol
 
 from estimators.declination import decimal_year, geomagnetic_field
 from estimators.base import AttitudeEstimate
 from estimators.seed_attitude import SeedAttitudeConfig, SeedAttitudeEstimator
 from mavboat.params import ParamRegistry, ParamSpec, ParamType
-from mavboat.state import GpsFix, ImuSample, NavState
+from mavboat.state import BatteryState, GpsFix, ImuSample, NavState
 
 MILLIGAUSS_TO_TESLA = 1e-7
 
@@ -36,6 +37,21 @@ _MAX_IMU_DT_S = 0.2
 
 SEED_DECLINATION_RAD = math.radians(2.0)
 """The thesis' fixed declination (Italy), used whatever the place."""
+
+
+@dataclass(frozen=True)
+class EstimatorStatus:
+    """The estimator's health and uncertainty, as EKF_STATUS_REPORT carries them (SI units)."""
+
+    attitude_ok: bool
+    velocity_ok: bool
+    position_ok: bool
+    gps_glitching: bool
+    """The latest GPS positions are refused by the innovation gate."""
+    velocity_variance_m2_s2: float
+    position_variance_m2: float
+    """Horizontal position variance per axis, m^2 (NaN before a fix)."""
+    heading_variance_rad2: float
 
 
 class StateEstimator(Protocol):
@@ -57,6 +73,18 @@ class StateEstimator(Protocol):
 
     def on_gps(self, fix: GpsFix) -> None:
         """Take one GPS fix."""
+        ...
+
+    def on_battery(self, battery: BatteryState) -> None:
+        """Take one battery reading (its current bends the compass)."""
+        ...
+
+    def take_notices(self) -> list[str]:
+        """Messages for the ground station since the last call (a GPS glitch refused...)."""
+        ...
+
+    def status(self, now_s: float) -> EstimatorStatus:
+        """Health flags and variances now."""
         ...
 
     def position_ok(self, now_s: float) -> bool:
@@ -136,6 +164,24 @@ class CompassGpsEstimator:
             self._attitude.expect_field(field.total_t)
             self._choose_declination()
 
+    def on_battery(self, battery: BatteryState) -> None:
+        """Ignored: the thesis' filters have no motor compensation."""
+
+    def take_notices(self) -> list[str]:
+        """Nothing to announce: the latest fix is taken as it comes."""
+        return []
+
+    def status(self, now_s: float) -> EstimatorStatus:
+        """The attitude filter's health and heading variance; the receiver's own accuracy for position."""
+        est = self._estimate
+        gps = self._gps
+        position_ok = self.position_ok(now_s)
+        position_variance = gps.eph_m ** 2 / 2.0 if gps is not None and gps.has_fix else math.nan
+        return EstimatorStatus(
+            attitude_ok=est is not None and bool(est.healthy), velocity_ok=position_ok, position_ok=position_ok,
+            gps_glitching=False, velocity_variance_m2_s2=math.nan, position_variance_m2=position_variance,
+            heading_variance_rad2=est.angle_variances_rad2[2] if est is not None else math.nan)
+
     def position_ok(self, now_s: float) -> bool:
         """A 3D fix no older than GPS_TIMEOUT."""
         return self._gps is not None and self._gps.has_fix and now_s - self._gps.time_s <= self._params["GPS_TIMEOUT"]
@@ -167,11 +213,6 @@ class CompassGpsEstimator:
             self._load_offsets()
         elif name in ("COMPASS_AUTODEC", "COMPASS_DEC"):
             self._choose_declination()
-
-
-def mavboat_estimator(params: ParamRegistry, date: datetime | None = None) -> CompassGpsEstimator:
-    """EST_TYPE 0: the angle/bias filters with exact tilt compensation and the World Magnetic Model."""
-    return CompassGpsEstimator(params, SeedAttitudeEstimator(), date)
 
 
 def seed_estimator(params: ParamRegistry, date: datetime | None = None) -> CompassGpsEstimator:

@@ -7,7 +7,7 @@ this module adds the vehicle-wide ones and builds the registry, for the vehicle,
 
 from __future__ import annotations
 
-from mavboat import algorithms, arming, estimation, failsafe, fence, mission_runner, pilot
+from mavboat import algorithms, arming, estimation, estimation_fused, failsafe, fence, mission_runner, pilot
 from mavboat.control import speed, steering
 from mavboat.navigation import line_of_sight, seed, station
 from mavboat.params import ParamRegistry, ParamSpec, ParamType
@@ -19,7 +19,7 @@ VEHICLE_PARAMS = (
     ParamSpec("INITIAL_MODE", ParamType.INT8, 0, 0, 15, "", "Mode at start (Rover numbers: 0 MANUAL, 4 HOLD)"),
 )
 
-PARAM_GROUPS = (VEHICLE_PARAMS, algorithms.PARAMS, arming.PARAMS, pilot.PARAMS, estimation.PARAMS, mission_runner.PARAMS, station.PARAMS,
+PARAM_GROUPS = (VEHICLE_PARAMS, algorithms.PARAMS, arming.PARAMS, pilot.PARAMS, estimation.PARAMS, estimation_fused.PARAMS, mission_runner.PARAMS, station.PARAMS,
                 line_of_sight.PARAMS, seed.PARAMS, steering.PARAMS, speed.PARAMS, nav_commands.PARAMS,
                 failsafe.PARAMS, fence.PARAMS, signing_service.PARAMS)
 

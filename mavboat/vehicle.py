@@ -41,7 +41,7 @@ from mavboat.services.ftp import FtpNak
 from mavboat.services.mission_service import MissionService
 from mavboat.services.nav_commands import NavCommands, NavContext
 from mavboat.services.param_service import ParamService
-from mavboat.services.reports import ReportContext, nav_controller_output, register_reports
+from mavboat.services.reports import ReportContext, ekf_status_report, nav_controller_output, register_reports
 from mavboat.services.signing_service import SigningService
 from mavboat.services.statustext import StatusText
 from mavboat.services.telemetry import Telemetry
@@ -122,6 +122,7 @@ class Vehicle:
             lambda: wall_anchor_s + clock.now_s(), lambda: self.loop_stats.load_permille))
         self.telemetry.add_builder("MISSION_CURRENT", self.missions.mission_current_message)
         self.telemetry.add_builder("NAV_CONTROLLER_OUTPUT", lambda: nav_controller_output(state, self.helm.guidance))
+        self.telemetry.add_builder("EKF_STATUS_REPORT", lambda: ekf_status_report(self.algorithms.estimator.status(clock.now_s())))
 
         self.scheduler = Scheduler()
         self.scheduler.add("navigation", CONTROL_RATE_HZ, self._navigation_step, budget_s=0.0005)
@@ -202,6 +203,7 @@ class Vehicle:
             self.pilot.update_rc(event)
         elif isinstance(event, BatteryState):
             state.battery = event
+            self.algorithms.estimator.on_battery(event)
         return False
 
     def _mission_step(self, now_s: float) -> None:
@@ -209,6 +211,8 @@ class Vehicle:
 
     def _navigation_step(self, now_s: float) -> None:
         self.state.nav = self.algorithms.estimator.nav_state(now_s)
+        for notice in self.algorithms.estimator.take_notices():
+            self.status.warning(notice)
 
     def _control_step(self, now_s: float) -> None:
         self.helm.step(now_s)

@@ -4,7 +4,9 @@ Per axis the position error is a first-order Gauss-Markov process plus white noi
 (research §2.3): e_{k+1} = a e_k + sigma sqrt(1 - a^2) w_k, a = exp(-T_fix / tau), started
 from its stationary distribution. Velocity is Doppler-like: truth plus white noise. Each
 fix reports the truth of latency seconds ago (a per-fix jitter added), quantised to the
-physics step. Between lost_from_s and lost_until_s the receiver reports no fix.
+physics step. Between lost_from_s and lost_until_s the receiver reports no fix; between
+glitch_from_s and glitch_until_s it reports positions shifted by glitch_offset_ne_m, with a
+healthy fix (a multipath jump the receiver does not notice).
 """
 
 import math
@@ -48,6 +50,20 @@ class GpsParams:
     """End of the outage (None: never recovers once lost)."""
     fix_type: int = FIX_TYPE_3D
     """GPS_FIX_TYPE reported while the fix is good (3 = standalone 3D, 6 = RTK fixed)."""
+    glitch_from_s: float | None = None
+    """Start of a glitch (None: from the start if glitch_until_s is set, else never)."""
+    glitch_until_s: float | None = None
+    """End of the glitch (None: it never ends once started)."""
+    glitch_offset_ne_m: tuple[float, float] = (0.0, 0.0)
+    """Offset (north, east) added to the reported positions during the glitch, with a healthy fix."""
+
+    def glitch_offset_at(self, time_s: float) -> tuple[float, float]:
+        """The position offset the receiver adds at time_s, metres (0, 0 outside the glitch)."""
+        if self.glitch_from_s is None and self.glitch_until_s is None:
+            return (0.0, 0.0)
+        after_start = self.glitch_from_s is None or time_s >= self.glitch_from_s
+        before_end = self.glitch_until_s is None or time_s < self.glitch_until_s
+        return self.glitch_offset_ne_m if after_start and before_end else (0.0, 0.0)
 
     def is_lost(self, time_s: float) -> bool:
         """True while the scenario cuts the GPS."""
@@ -142,8 +158,10 @@ class GpsReceiver:
         history = self._history
         north, east, down, vn, ve, vd = history[max(0, len(history) - 1 - delay_steps)]
         white = params.white_sigma_m
+        glitch_north, glitch_east = params.glitch_offset_at(time_s)
         lat_deg, lon_deg, alt_m = self._frame.to_geodetic(
-            north + error[0] + white * noise[3], east + error[1] + white * noise[4], down + error[2] + white * noise[5]
+            north + error[0] + white * noise[3] + glitch_north, east + error[1] + white * noise[4] + glitch_east,
+            down + error[2] + white * noise[5]
         )
         vel_sigma = params.velocity_sigma_m_s
         velocity = (vn + vel_sigma * noise[6], ve + vel_sigma * noise[7], vd + vel_sigma * noise[8])

@@ -15,7 +15,9 @@ Schema (all sections optional)::
     [gps]      lost_from_s, lost_until_s, horizontal_sigma_m, vertical_sigma_m,
                correlation_time_s, white_sigma_m, velocity_sigma_m_s, latency_s,
                latency_jitter_s, satellites, fix_type (3 = 3D, the default; 6 = RTK fixed,
-               which starts the other keys from centimetre-level values)
+               which starts the other keys from centimetre-level values), glitch_from_s,
+               glitch_until_s, glitch_offset_m [north, east] (positions shifted by that offset,
+               with a healthy fix, between the two times)
     [battery]  initial_charge (0..1), capacity_mah
     [mag]      hard_iron_mG [x, y, z], soft_iron [[3], [3], [3]], motor_mG_per_A [x, y, z],
                noise_mG, decimal_year
@@ -196,6 +198,11 @@ def _parse_gps(table: "_Table", defaults: GpsParams) -> GpsParams:
     lost_until_s = table.optional_number("lost_until_s", minimum=0.0)
     if lost_from_s is not None and lost_until_s is not None and lost_until_s <= lost_from_s:
         table.fail("lost_until_s", f"must be later than lost_from_s ({lost_from_s}), got {lost_until_s}")
+    glitch_from_s = table.optional_number("glitch_from_s", minimum=0.0)
+    glitch_until_s = table.optional_number("glitch_until_s", minimum=0.0)
+    if glitch_from_s is not None and glitch_until_s is not None and glitch_until_s <= glitch_from_s:
+        table.fail("glitch_until_s", f"must be later than glitch_from_s ({glitch_from_s}), got {glitch_until_s}")
+    glitch_offset = table.pair("glitch_offset_m", (0.0, 0.0), limit=10000.0)
     fix_type = table.integer("fix_type", defaults.fix_type, minimum=FIX_TYPE_3D, maximum=FIX_TYPE_RTK_FIXED)
     if fix_type not in (FIX_TYPE_3D, FIX_TYPE_RTK_FIXED):
         table.fail("fix_type", f"must be {FIX_TYPE_3D} (3D) or {FIX_TYPE_RTK_FIXED} (RTK fixed), got {fix_type}")
@@ -215,6 +222,9 @@ def _parse_gps(table: "_Table", defaults: GpsParams) -> GpsParams:
         lost_from_s=lost_from_s,
         lost_until_s=lost_until_s,
         fix_type=fix_type,
+        glitch_from_s=glitch_from_s,
+        glitch_until_s=glitch_until_s,
+        glitch_offset_ne_m=glitch_offset,
     )
     table.finish()
     return gps
@@ -399,6 +409,18 @@ class _Table:
             if not math.isfinite(item) or abs(item) > limit:
                 self.fail(key, f"item {index} must be finite and within +-{limit}, got {item}")
         return (float(value[0]), float(value[1]), float(value[2]))
+
+    def pair(self, key: str, default: tuple[float, float], *, limit: float) -> tuple[float, float]:
+        """Two finite numbers, each within +-limit."""
+        value = self._get(key)
+        if value is None:
+            return default
+        if not isinstance(value, list) or len(value) != 2 or not all(_is_number(item) for item in value):
+            self.fail(key, f"must be an array of 2 numbers, got {_describe(value)}")
+        for index, item in enumerate(value):
+            if not math.isfinite(item) or abs(item) > limit:
+                self.fail(key, f"item {index} must be finite and within +-{limit}, got {item}")
+        return (float(value[0]), float(value[1]))
 
     def matrix3(self, key: str, default: Matrix3) -> Matrix3:
         """A 3x3 matrix of finite numbers with a positive determinant (no mirror, invertible)."""

@@ -7,6 +7,7 @@ from collections.abc import Callable
 from dataclasses import dataclass
 
 from mavboat.clock import Clock
+from mavboat.estimation import EstimatorStatus
 from mavboat.failsafe import Failsafes
 from mavboat.link.router import Router
 from mavboat.mavlink import mavlink
@@ -85,6 +86,30 @@ def nav_controller_output(state: VehicleState, guidance: Guidance | None) -> mav
         int(round(math.degrees(guidance.bearing_rad))), min(int(guidance.distance_m), 65535), 0.0, 0.0,
         0.0 if math.isnan(guidance.cross_track_m) else guidance.cross_track_m,
     )
+
+
+def ekf_status_report(status: EstimatorStatus) -> mavlink.MAVLink_message:
+    """EKF_STATUS_REPORT: ArduPilot's flags; the variances in SI squared units (m^2/s^2, m^2, rad^2),
+    the estimator's own, not ArduPilot's innovation test ratios (0 where unknown)."""
+    flags = 0
+    if status.attitude_ok:
+        flags |= mavlink.EKF_ATTITUDE
+    if status.velocity_ok:
+        flags |= mavlink.EKF_VELOCITY_HORIZ
+    if status.position_ok:
+        flags |= mavlink.EKF_POS_HORIZ_REL | mavlink.EKF_POS_HORIZ_ABS | mavlink.EKF_PRED_POS_HORIZ_REL \
+            | mavlink.EKF_PRED_POS_HORIZ_ABS
+    if not status.attitude_ok:
+        flags |= mavlink.EKF_UNINITIALIZED
+    if status.gps_glitching:
+        flags |= mavlink.EKF_GPS_GLITCHING
+
+    def known(value: float) -> float:
+        return value if math.isfinite(value) else 0.0
+
+    return mavlink.MAVLink_ekf_status_report_message(
+        flags, known(status.velocity_variance_m2_s2), known(status.position_variance_m2), 0.0,
+        known(status.heading_variance_rad2), 0.0, 0.0)
 
 
 def servo_pwm(command: ActuatorCommand) -> list[int]:

@@ -37,6 +37,7 @@ DEFAULT_INTERVALS_S: dict[str, float] = {
     "HOME_POSITION": 10.0,
     "MISSION_CURRENT": 1.0,
     "NAV_CONTROLLER_OUTPUT": 0.5,
+    "EKF_STATUS_REPORT": 1.0,
 }
 
 # REQUEST_DATA_STREAM groups, as ArduPilot fills them.
@@ -47,7 +48,8 @@ STREAM_GROUPS: dict[int, tuple[str, ...]] = {
     mavlink.MAV_DATA_STREAM_POSITION: ("GLOBAL_POSITION_INT",),
     mavlink.MAV_DATA_STREAM_EXTRA1: ("ATTITUDE",),
     mavlink.MAV_DATA_STREAM_EXTRA2: ("VFR_HUD",),
-    mavlink.MAV_DATA_STREAM_EXTRA3: ("SYSTEM_TIME", "BATTERY_STATUS", "EXTENDED_SYS_STATE"),
+    mavlink.MAV_DATA_STREAM_EXTRA3: ("SYSTEM_TIME", "BATTERY_STATUS", "EXTENDED_SYS_STATE",
+                                     "EKF_STATUS_REPORT"),
 }
 _ALWAYS_ON = ("HEARTBEAT",)
 

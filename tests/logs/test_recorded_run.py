@@ -52,9 +52,14 @@ def independent_cross_track(observed) -> np.ndarray:
 
 
 def independent_visits(observed) -> list[tuple[int, float]]:
-    """(seq, closest true approach) of every leg the boat left, by geodesic distance."""
+    """(seq, closest true approach) of every leg the boat left, by geodesic distance.
+
+    At the instants the simulator logs its truth, as the metrics see it (a leg ends while the boat
+    still closes on its target, so a sample 20 ms later is centimetres nearer)."""
     visits, current, closest = [], None, math.inf
-    for position, leg in zip(observed.position, observed.leg):
+    for time_s, position, leg in zip(observed.time_s, observed.position, observed.leg):
+        if time_s <= 0.0 or round(time_s / PHYSICS_STEP_S) % TRUTH_PERIOD_STEPS:
+            continue
         key = None if leg is None else (leg.seq, leg.origin, leg.target)
         if key != current:
             if current is not None:
@@ -121,7 +126,11 @@ def test_the_tlogs_alone_give_the_same_legs_visits_and_truth(recorded, metrics, 
     from_tlog = run_from_tlog(files.tlogs + files.simulator_logs, "tlogs alone")
     from_state = load_run(recorded.folder)
     assert from_tlog.has_truth and from_tlog.problems == ()
-    assert [(leg.seq, leg.target) for leg in from_tlog.legs] == [(leg.seq, leg.target) for leg in from_state.legs]
+    assert [leg.seq for leg in from_tlog.legs] == [leg.seq for leg in from_state.legs]
+    # targets as the tlog carries them, in 1e-7 degree steps (home is where the estimate put the boat)
+    for tlog_leg, state_leg in zip(from_tlog.legs, from_state.legs):
+        assert (tlog_leg.target.lat_deg, tlog_leg.target.lon_deg) == pytest.approx(
+            (state_leg.target.lat_deg, state_leg.target.lon_deg), abs=0.5e-7)
     assert [w.seq for w in from_tlog.waypoints] == [1, 2, 3, 4]
     tlog_metrics = compute_metrics(from_tlog)
     assert [v.closest_m for v in tlog_metrics.waypoint_visits] == pytest.approx(
@@ -170,8 +179,18 @@ def test_replay_reproduces_the_recorded_estimate(recorded, tmp_path):
 
 
 def test_replay_shows_the_effect_of_a_changed_parameter(recorded, tmp_path):
-    """Without the magnetic model every heading loses the declination, and nothing else changes."""
-    result = replay_log(recorded.folder, tmp_path / "replay", {"COMPASS_AUTODEC": 0.0})
+    """Without the magnetic model every heading loses the declination.
+
+    With the course over ground off in both replays: on straight runs it would pull a heading
+    that lacks the declination back toward the course (by design), so the loss would not stay whole.
+    The rest changes only through the turn corrections of the attitude filter, which rotate the
+    velocity over ground into body axes by the heading: a heading 4 deg off misplaces a turn's
+    centripetal acceleration by 7 % of it, under a degree of heading."""
+    without_course = {"EST_COG_SPEED": 0.0}
+    reference = replay_log(recorded.folder, tmp_path / "reference", without_course)
+    result = replay_log(recorded.folder, tmp_path / "replay", {**without_course, "COMPASS_AUTODEC": 0.0})
+    difference = np.remainder(load_run(tmp_path / "reference").heading_estimated.values
+                              - load_run(tmp_path / "replay").heading_estimated.values + math.pi, 2 * math.pi) - math.pi
     first_fix = next(iter_tlog(find_run_files(recorded.folder).simulator_logs[0], ("HIL_GPS",)))
     gps = first_fix.msg
     from datetime import datetime, timezone
@@ -179,8 +198,9 @@ def test_replay_shows_the_effect_of_a_changed_parameter(recorded, tmp_path):
     year = decimal_year(datetime.fromtimestamp(first_fix.unix_time_s, timezone.utc))
     declination = declination_rad(gps.lat * 1e-7, gps.lon * 1e-7, gps.alt * 1e-3, year)
     assert abs(declination) > math.radians(1.0)
-    assert result.difference_rms_rad == pytest.approx(abs(declination), abs=1e-4)
-    assert result.difference_max_rad == pytest.approx(abs(declination), abs=1e-4)
+    assert reference.imu_samples == result.imu_samples
+    assert np.sqrt(np.mean(difference ** 2)) == pytest.approx(abs(declination), abs=1e-3)
+    assert np.abs(difference) == pytest.approx(np.full(len(difference), abs(declination)), abs=math.radians(1.0))
 
 
 def test_replay_of_a_truncated_simulator_log_goes_up_to_the_break_and_says_so(recorded, tmp_path, caplog):

@@ -187,13 +187,15 @@ def test_a_fix_that_is_not_3d_is_not_a_position():
 
 def test_the_nav_state_pairs_the_attitude_with_the_latest_fix():
     """A boat heeled 10 deg to starboard (f = (0, -g sin 10, -g cos 10)), heading magnetic north
-    (body field (H, Z sin 10, Z cos 10)), turning at 0.02 rad/s, with a fix 0.3 s old moving
+    (body field (H, Z sin 10, Z cos 10)), its heading turning at 0.02 rad/s (body rates
+    (0, 0.02 sin 10, 0.02 cos 10): the heel keeps, the pitch stays 0), with a fix 0.3 s old moving
     (1.0, -0.5, 0.1) m/s: every field of the NavState is the sum of those parts."""
     roll = math.radians(10.0)
     est, _ = estimator(COMPASS_AUTODEC=0, COMPASS_DEC=0.0)
     est.on_gps(fix(4.7, (43.9, 11.4), alt_m=2.5, vel=(1.0, -0.5, 0.1)))
     accel = (0.0, -GRAVITY * math.sin(roll), -GRAVITY * math.cos(roll))
-    est.on_imu(imu(5.0, (H_T, Z_T * math.sin(roll), Z_T * math.cos(roll)), gyro=(0.0, 0.0, 0.02), accel=accel))
+    gyro = (0.0, 0.02 * math.sin(roll), 0.02 * math.cos(roll))
+    est.on_imu(imu(5.0, (H_T, Z_T * math.sin(roll), Z_T * math.cos(roll)), gyro=gyro, accel=accel))
     state = est.nav_state(5.0)
     assert state.time_s == 5.0
     assert (state.lat_deg, state.lon_deg, state.alt_m, state.vel_ned_m_s) == (43.9, 11.4, 2.5, (1.0, -0.5, 0.1))
@@ -201,7 +203,7 @@ def test_the_nav_state_pairs_the_attitude_with_the_latest_fix():
     assert math.degrees(state.roll_rad) == pytest.approx(10.0, abs=1e-6)
     assert state.pitch_rad == pytest.approx(0.0, abs=1e-9)
     assert state.yaw_rad == pytest.approx(0.0, abs=1e-6)  # the tilt-compensated compass: north
-    assert state.rates_rad_s == pytest.approx((0.0, 0.0, 0.02), abs=1e-12)
+    assert state.rates_rad_s == pytest.approx(gyro, abs=1e-12)
     assert state.attitude_ok == est.attitude.healthy
     assert state.ground_speed_m_s == pytest.approx(math.hypot(1.0, -0.5))
 

@@ -9,7 +9,7 @@ import pytest
 from sitl.geodesy import LocalFrame
 from sitl.gps import FIX_TYPE_3D, FIX_TYPE_NO_FIX, FIX_TYPE_RTK_FIXED, GpsParams, GpsReceiver
 from sitl.noise import NoiseSource
-from sitl.scenario import Scenario, parse_scenario
+from sitl.scenario import Scenario, ScenarioError, parse_scenario
 from sitl.simulation import Simulation
 from sitl.waves import WaveParams
 
@@ -137,3 +137,30 @@ def test_rtk_fixed_scenario_keeps_the_keys_it_gives() -> None:
     assert params.horizontal_sigma_m == 0.03
     assert params.white_sigma_m == 0.005
     assert parse_scenario({}).gps.fix_type == FIX_TYPE_3D
+
+
+def test_a_glitch_shifts_the_reported_positions_by_its_offset_with_a_healthy_fix():
+    """[gps] glitch_from_s = 10, glitch_until_s = 20, glitch_offset_m = [20, -5]: fixes inside
+    the window are 20 m north and 5 m west of the same receiver's without it (same noise draws);
+    the fix stays 3D; outside the window nothing changes."""
+    glitching = parse_scenario({"gps": {"glitch_from_s": 10.0, "glitch_until_s": 20.0,
+                                        "glitch_offset_m": [20.0, -5.0]}}).gps
+    assert (glitching.glitch_from_s, glitching.glitch_until_s, glitching.glitch_offset_ne_m) == (10.0, 20.0, (20.0, -5.0))
+    clean = GpsReceiver(GpsParams(), FRAME, DT, FIX_PERIOD, [0.0, 0.0, 0.0])
+    shifted = GpsReceiver(glitching, FRAME, DT, FIX_PERIOD, [0.0, 0.0, 0.0])
+    for receiver in (clean, shifted):
+        receiver.record(0.0, 0.0, 0.0, (0.0, 0.0, 0.0))
+    noise = [0.1] * 10
+    for time_s, offset in ((9.9, (0.0, 0.0)), (10.0, (20.0, -5.0)), (19.9, (20.0, -5.0)), (20.0, (0.0, 0.0))):
+        a, b = clean.fix(time_s, noise), shifted.fix(time_s, noise)
+        assert b.fix_type == FIX_TYPE_3D
+        north_a, east_a, _ = FRAME.to_local(a.lat_deg, a.lon_deg, a.alt_m)
+        north_b, east_b, _ = FRAME.to_local(b.lat_deg, b.lon_deg, b.alt_m)
+        assert (north_b - north_a, east_b - east_a) == pytest.approx(offset, abs=1e-6), time_s
+
+
+def test_a_glitch_that_ends_before_it_starts_is_refused():
+    with pytest.raises(ScenarioError, match="glitch_until_s"):
+        parse_scenario({"gps": {"glitch_from_s": 10.0, "glitch_until_s": 5.0}})
+    with pytest.raises(ScenarioError, match="glitch_offset_m"):
+        parse_scenario({"gps": {"glitch_offset_m": [1.0]}})
