@@ -27,6 +27,7 @@ from mavboat.hal.hardware import HardwareBackend
 from mavboat.launcher import LaunchError, recorded_vehicle, start_recording
 from mavboat.link.budget import LinkBudget, serial_baud
 from mavboat.link.endpoint import Endpoint, LinkError
+from mavboat.link.serial_watch import SerialLinkWatch
 from mavboat.mavlink import mavlink
 from mavboat.modes.base import ModeNumber
 from mavboat.services.telemetry import DEFAULT_INTERVALS_S, STREAM_GROUPS
@@ -100,8 +101,16 @@ def open_links(config: BoatConfig, sysid: int) -> list[Endpoint]:
     return endpoints
 
 
-def wire(vehicle: Vehicle, backend: HardwareBackend) -> list[LinkBudget]:
-    """Connect what only the hardware has: the lever arm's heading, RTK corrections, radio budgets."""
+@dataclass(frozen=True)
+class SerialLinks:
+    """What the loop keeps for the serial ground-station links: their budgets and their watches."""
+
+    budgets: list[LinkBudget]
+    watches: list[SerialLinkWatch]
+
+
+def wire(vehicle: Vehicle, backend: HardwareBackend) -> SerialLinks:
+    """Connect what only the hardware has: the lever arm's heading, RTK corrections, radio budgets and watches."""
     state = vehicle.state
     backend.heading_rad = lambda: state.nav.yaw_rad if state.nav is not None and state.nav.attitude_ok else None
     vehicle.router.subscribe("GPS_RTCM_DATA", lambda ep, msg: backend.inject_rtcm(msg.flags, bytes(msg.data[:msg.len])))
@@ -118,7 +127,8 @@ def wire(vehicle: Vehicle, backend: HardwareBackend) -> list[LinkBudget]:
             budget.on_radio_status(msg.txbuf, vehicle.clock.now_s())
 
     vehicle.router.subscribe("RADIO_STATUS", on_radio_status)
-    return budgets
+    watches = [SerialLinkWatch(budget.endpoint, vehicle.status.send) for budget in budgets]
+    return SerialLinks(budgets, watches)
 
 
 def announce(vehicle: Vehicle, backend: HardwareBackend) -> None:
@@ -137,14 +147,16 @@ def tick_without_imu(vehicle: Vehicle) -> None:
         vehicle.scheduler.run_due(now_s)
 
 
-def serve(vehicle: Vehicle, backend: HardwareBackend, budgets: list[LinkBudget], should_stop) -> None:
+def serve(vehicle: Vehicle, backend: HardwareBackend, links: SerialLinks, should_stop) -> None:
     """The hardware loop: ports, links, the vehicle's frame; until ``should_stop()`` or a reboot request."""
     stats = vehicle.loop_stats
     next_budget_s = 0.0
     while not should_stop() and not vehicle.reboot_requested:
         backend_fds = backend.fds()
+        dead = {watch.dead_fd for watch in links.watches}
+        link_fds = [fd for fd in vehicle.router.fds() if fd not in dead]
         try:
-            readable, _, _ = select.select(backend_fds + vehicle.router.fds(), [], [], LOOP_WAIT_S)
+            readable, _, _ = select.select(backend_fds + link_fds, [], [], LOOP_WAIT_S)
         except InterruptedError:
             continue
         events = backend.poll()
@@ -157,9 +169,11 @@ def serve(vehicle: Vehicle, backend: HardwareBackend, budgets: list[LinkBudget],
         if link_ready:
             vehicle.router.poll(link_ready)
         now_s = vehicle.clock.now_s()
+        for watch in links.watches:
+            watch.check(now_s)
         if now_s >= next_budget_s:
             next_budget_s = now_s + BUDGET_PERIOD_S
-            for budget in budgets:
+            for budget in links.budgets:
                 budget.update(now_s)
         wall = time.monotonic()
         if wall - stats.window_start_wall_s >= 1.0:

@@ -1,5 +1,5 @@
-"""``mavboat run --config`` on ptys, the quick checks: each first-contact error named, a port unplugged and
-plugged back, RTCM to the GPS port, and a clean stop that leaves the board's outputs safe."""
+"""``mavboat run --config`` on ptys, the quick checks: each first-contact error named, the GPS and the radio
+unplugged and plugged back, RTCM to the GPS port, and a clean stop that leaves the board's outputs safe."""
 
 from __future__ import annotations
 
@@ -75,10 +75,23 @@ def statustexts(gcs, until: str, timeout_s: float) -> list[str]:
     raise AssertionError(f"never heard {until!r}; heard {texts}")
 
 
+def heartbeat_from(pty: Pty, timeout_s: float) -> bool:
+    parser = mavlink.MAVLink(None)
+    parser.robust_parsing = True
+    deadline = time.monotonic() + timeout_s
+    while time.monotonic() < deadline:
+        if any(m.get_type() == "HEARTBEAT" for m in parser.parse_buffer(pty.read()) or []):
+            return True
+        time.sleep(0.05)
+    return False
+
+
 def test_unplugged_and_back_rtcm_and_a_safe_stop(tmp_path: Path) -> None:
     rig = SimRig(tmp_path, SYDNEY)
+    radio = Pty(tmp_path / "radio")
     port = free_udp_port()
-    config = write_config(tmp_path, rig.gps_pty.path, rig.io_pty.path, (f"udpin:127.0.0.1:{port}",))
+    config = write_config(tmp_path, rig.gps_pty.path, rig.io_pty.path,
+                          (f"udpin:127.0.0.1:{port}", f"serial:{radio.path}:57600"))
     rig.start()
     gcs = mavutil.mavlink_connection(f"udpout:127.0.0.1:{port}", source_system=254, source_component=190,
                                      dialect=DIALECT)
@@ -94,6 +107,12 @@ def test_unplugged_and_back_rtcm_and_a_safe_stop(tmp_path: Path) -> None:
         statustexts(gcs, "GPS port lost", 5.0)
         rig.plug(rig.gps_pty)
         statustexts(gcs, "GPS port back", 5.0)
+        assert heartbeat_from(radio, 3.0)
+        radio.unplug()
+        statustexts(gcs, "Serial link 1 lost", 5.0)
+        radio.plug()
+        statustexts(gcs, "Serial link 1 back", 5.0)
+        assert heartbeat_from(radio, 3.0), "the radio speaks again"
         frame = RTCMMessage(payload=b"\x3e\xd0" + bytes(range(100))).serialize()
         gcs.mav.gps_rtcm_data_send(0, len(frame), frame.ljust(180, b"\0"))
         deadline = time.monotonic() + 5.0
@@ -110,4 +129,5 @@ def test_unplugged_and_back_rtcm_and_a_safe_stop(tmp_path: Path) -> None:
             boat.kill()
             boat.wait()
         gcs.close()
+        radio.close()
         rig.close()
