@@ -19,11 +19,9 @@ import time
 from dataclasses import dataclass
 from pathlib import Path
 
-import serial
-
 from mavboat.clock import MonotonicClock
 from mavboat.hal.config import BoatConfig, ConfigError, load_config
-from mavboat.hal.hardware import HardwareBackend
+from mavboat.hal.hardware import HardwareBackend, PortOpenError
 from mavboat.launcher import LaunchError, recorded_vehicle, start_recording
 from mavboat.link.budget import LinkBudget, serial_baud
 from mavboat.link.endpoint import Endpoint, LinkError
@@ -61,9 +59,9 @@ def open_backend(config: BoatConfig, clock: MonotonicClock, sysid: int) -> Hardw
             raise LaunchError(f"{config.path}: {key}: {port}: no such device (not plugged in?)")
     try:
         backend.open()
-    except (OSError, serial.SerialException) as exc:
-        backend.close()
-        raise LaunchError(f"{config.path}: port: cannot open: {exc}") from None
+    except PortOpenError as exc:
+        key = "gps.port" if exc.port is backend.gps_port else "io.port"
+        raise LaunchError(f"{config.path}: {key}: {exc}") from None
     try:
         _await_first_contact(backend, config, clock)
     except LaunchError:

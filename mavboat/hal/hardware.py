@@ -11,6 +11,8 @@ from __future__ import annotations
 
 from typing import Callable, NamedTuple
 
+import serial
+
 from mavboat.clock import Clock
 from mavboat.hal.base import SensorEvent
 from mavboat.hal.config import BoatConfig
@@ -25,6 +27,14 @@ from mavboat.state import ActuatorCommand
 
 SERVO_PERIOD_S = 0.02
 """SERVO_OUTPUT_RAW at most at the 50 Hz control rate, however fast the IMU comes."""
+
+
+class PortOpenError(Exception):
+    """A port that cannot be opened at start; ``port`` is the one."""
+
+    def __init__(self, port: SerialPort, reason: str) -> None:
+        super().__init__(f"{port.path}: cannot open: {reason}")
+        self.port = port
 
 
 class Notice(NamedTuple):
@@ -53,9 +63,13 @@ class HardwareBackend:
         self._next_servo_s = 0.0
 
     def open(self) -> None:
-        """Open both ports now (OSError or serial.SerialException when one cannot be) and configure the GPS."""
-        self.gps_port.open()
-        self.io_port.open()
+        """Open both ports now and configure the GPS; PortOpenError naming the port that cannot be opened."""
+        for port in (self.gps_port, self.io_port):
+            try:
+                port.open()
+            except (OSError, serial.SerialException) as exc:
+                self.close()
+                raise PortOpenError(port, str(exc)) from None
         self._configure_gps()
 
     def fds(self) -> list[int]:

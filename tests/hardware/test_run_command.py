@@ -42,6 +42,19 @@ def test_a_missing_port_is_named(tmp_path: Path) -> None:
     assert f"{config}: gps.port: {tmp_path / 'gps'}: no such device" in result.stderr
 
 
+def test_a_port_that_is_no_serial_device_is_named(tmp_path: Path) -> None:
+    not_a_tty = tmp_path / "gps"
+    not_a_tty.write_text("")
+    io = Pty(tmp_path / "io")
+    try:
+        config = write_config(tmp_path, not_a_tty, io.path)
+        result = run(tmp_path, config)
+    finally:
+        io.close()
+    assert result.returncode == 2
+    assert f"{config}: gps.port: {not_a_tty}: cannot open:" in result.stderr
+
+
 def test_a_silent_gps_is_a_wrong_baud_and_a_silent_board_has_no_heartbeat(tmp_path: Path) -> None:
     gps, io = Pty(tmp_path / "gps"), Pty(tmp_path / "io")
     try:
