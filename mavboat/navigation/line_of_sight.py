@@ -1,16 +1,34 @@
-"""The default navigator: integral line-of-sight path following along the leg.
+"""The default navigator: integral line-of-sight path following along the leg, crab-compensated.
 
 Following Fossen's ILOS law (Fossen 2021, Handbook of Marine Craft Hydrodynamics, ch. 12;
 Børhaug, Pavlov and Pettersen 2008): with the path angle pi_p of origin -> target and the
 cross-track error y_e (positive to starboard of the path),
 
-    psi_d = pi_p - atan((y_e + kappa * y_int) / Delta),
+    chi_d = pi_p - atan((y_e + kappa * y_int) / Delta),
     d(y_int)/dt = Delta * y_e / (Delta^2 + (y_e + kappa * y_int)^2),
 
-which steers the boat onto the straight leg and, through the integral, removes the steady
-offset a beam current would leave (the seed aimed at the point and was pushed off the leg).
-Arrival is the mission's radius-or-finish-line test. Geometry in a local north/east frame
-at the leg's origin, WGS-84 radii (no raw degree differences).
+is the course that brings the boat onto the straight leg. Three additions make it hold the
+line in a current on a small, slow boat:
+
+- the look-ahead Delta grows with speed, Delta = max(NAV_LOS_DIST, NAV_LOS_TIME * U): a
+  constant time to reach the line rather than a constant distance;
+- the heading asked for is that course minus the crab angle beta = course over ground -
+  heading, measured from the GPS velocity and low-passed (NAV_CRAB_TC) while the boat makes
+  way along the leg. A beam current of V_c at speed U needs beta = asin(V_c / U), 12 deg at
+  0.3 m/s and 5 km/h: measured, it is compensated at once on every leg, whatever the leg's
+  direction, and the integral is left only the residual (compass bias, model error);
+- the position fed to the law is smoothed (``PositionSmoother``): predicted from the ground
+  velocity (Doppler, 0.07 m/s noise) and pulled towards each new fix with the time constant
+  NAV_XTE_TC, so the 0.3 m white noise of a standalone GPS does not reach the rudder as a
+  6 deg heading jitter.
+
+Speed is the leg's, ramped down over NAV_SLOW_DIST before a point with a hold, and reduced
+while the heading is far from the one asked for (a sharp turn out of a hold): at 90 deg of
+error the boat turns at NAV_TURN_SPEED of the leg speed. That is off (1) by default: this
+hull's turning circle does not shrink when it slows (2.6 m at 0.8 m/s, 2.0 m at 1.39 m/s,
+python -m sitl.identify), so slowing in a turn only lengthens the time spent off the line. Arrival is the mission's
+radius-or-finish-line test. Geometry in a local north/east frame at the leg's origin,
+WGS-84 radii (no raw degree differences).
 """
 
 from __future__ import annotations
@@ -20,23 +38,70 @@ import math
 from mission.geodesy import GeoPoint, LocalFrame, wrap_pi
 from mission.legs import Leg, reached_radius_or_line
 from mavboat.navigation.base import Guidance
+from mavboat.navigation.position_smoother import PositionSmoother
 from mavboat.params import ParamRegistry, ParamSpec, ParamType
 from mavboat.state import NavState
 
 PARAMS = (
     ParamSpec("NAV_LOS_DIST", ParamType.REAL32, 3.0, 0.5, 50.0, "m",
-              "Line-of-sight look-ahead distance (about 3-4 hull lengths)"),
-    ParamSpec("NAV_LOS_KI", ParamType.REAL32, 0.05, 0.0, 1.0, "",
-              "Integral line-of-sight gain (rejects a steady current)"),
+              "Line-of-sight look-ahead distance at least (about 4 hull lengths)"),
+    ParamSpec("NAV_LOS_TIME", ParamType.REAL32, 2.0, 0.0, 20.0, "s",
+              "Look-ahead in seconds of the leg speed, when longer than NAV_LOS_DIST"),
+    ParamSpec("NAV_LOS_KI", ParamType.REAL32, 0.1, 0.0, 2.0, "",
+              "Integral line-of-sight gain kappa (removes what the crab angle leaves)"),
+    ParamSpec("NAV_LOS_IZONE", ParamType.REAL32, 1.0, 0.0, 50.0, "m",
+              "The integral grows only within this cross-track error (not while capturing the line)"),
     ParamSpec("NAV_LOS_IMAX", ParamType.REAL32, 5.0, 0.0, 50.0, "m",
               "Limit of the integral cross-track state"),
+    ParamSpec("NAV_CRAB_TC", ParamType.REAL32, 4.0, 0.0, 30.0, "s",
+              "Time constant of the crab-angle filter; 0 = no crab compensation"),
+    ParamSpec("NAV_XTE_TC", ParamType.REAL32, 3.0, 0.0, 10.0, "s",
+              "Time constant pulling the cross-track observer to the position; 0 = raw position"),
     ParamSpec("NAV_SLOW_DIST", ParamType.REAL32, 4.0, 0.0, 50.0, "m",
               "Distance before a stopping point where speed starts to drop"),
+    ParamSpec("NAV_TURN_SPEED", ParamType.REAL32, 1.0, 0.1, 1.0, "",
+              "Share of the leg speed kept while the heading is 90 deg or more off"),
 )
+
+CRAB_MAX_RAD = math.radians(35.0)
+"""A measured crab angle beyond this is a turn, not a current: it is not learnt."""
+CRAB_MIN_SPEED_SHARE = 0.6
+"""The crab angle is learnt only at this share of the leg speed or more (COG is noise when slow)."""
+INTEGRATE_HEADING_RAD = math.radians(20.0)
+"""... and only with the bow within this angle of the crab-corrected path (not in a turn)."""
+STOP_SPEED_SHARE = 0.3
+"""Speed at the point, as a share of the leg speed, when it has a hold."""
+
+
+def lookahead_m(min_distance_m: float, time_s: float, speed_m_s: float) -> float:
+    """Delta: ``time_s`` of travel at ``speed_m_s``, at least ``min_distance_m``."""
+    return max(min_distance_m, time_s * speed_m_s)
+
+
+def ilos_course_rad(path_rad: float, cross_track_m: float, integral_m: float, kappa: float,
+                    lookahead: float) -> float:
+    """chi_d = pi_p - atan((y + kappa y_int) / Delta)."""
+    return wrap_pi(path_rad - math.atan((cross_track_m + kappa * integral_m) / lookahead))
+
+
+def ilos_integral_rate(cross_track_m: float, integral_m: float, kappa: float, lookahead: float) -> float:
+    """d(y_int)/dt = Delta y / (Delta^2 + (y + kappa y_int)^2)."""
+    shifted = cross_track_m + kappa * integral_m
+    return lookahead * cross_track_m / (lookahead**2 + shifted**2)
+
+
+def first_order_gain(dt_s: float, time_constant_s: float) -> float:
+    """Share of the way a first-order filter of ``time_constant_s`` moves in ``dt_s`` (1 when 0)."""
+    return 1.0 if time_constant_s <= 0.0 else 1.0 - math.exp(-dt_s / time_constant_s)
+
+
+def turn_speed_share(heading_error_rad: float, slowest_share: float) -> float:
+    """Speed share in a turn: 1 on course, falling as cos to ``slowest_share`` at 90 deg and beyond."""
+    return slowest_share + (1.0 - slowest_share) * max(0.0, math.cos(heading_error_rad))
 
 
 class LineOfSightNavigator:
-    """ILOS guidance along origin -> target; slows down before a point where it must stop."""
+    """ILOS guidance along origin -> target with crab compensation and a cross-track observer."""
 
     def __init__(self, params: ParamRegistry) -> None:
         self._params = params
@@ -44,10 +109,14 @@ class LineOfSightNavigator:
         self._frame: LocalFrame | None = None
         self._path_rad = 0.0
         self._integral_m = 0.0
+        self._smoother = PositionSmoother()
+        self.crab_rad = 0.0
+        """The learnt crab angle (course over ground minus heading), kept from leg to leg."""
 
     def reset(self) -> None:
         self._leg_key = None
         self._integral_m = 0.0
+        self.crab_rad = 0.0
 
     def reached(self, leg: Leg, position: GeoPoint) -> bool:
         return reached_radius_or_line(leg, position)
@@ -56,36 +125,54 @@ class LineOfSightNavigator:
         key = (leg.seq, leg.origin, leg.target)
         if key != self._leg_key:
             self._start_leg(leg, key)
-        frame = self._frame
-        north_m, east_m = frame.to_ne(nav.lat_deg, nav.lon_deg)
-        target_n, target_e = frame.to_ne(leg.target.lat_deg, leg.target.lon_deg)
-        to_target_n, to_target_e = target_n - north_m, target_e - east_m
-        distance_m = math.hypot(to_target_n, to_target_e)
-        bearing = math.atan2(to_target_e, to_target_n)
-        lookahead = float(self._params["NAV_LOS_DIST"])
+        p = self._params
+        north_m, east_m = self._smoother.update(*self._frame.to_ne(nav.lat_deg, nav.lon_deg), nav, dt_s,
+                                                float(p["NAV_XTE_TC"]))
+        target_n, target_e = self._frame.to_ne(leg.target.lat_deg, leg.target.lon_deg)
+        distance_m = math.hypot(target_n - north_m, target_e - east_m)
+        bearing = math.atan2(target_e - east_m, target_n - north_m)
         if math.hypot(target_n, target_e) < 1e-6:
-            return Guidance(bearing, self._speed(leg, distance_m), distance_m, 0.0, bearing)
-        cos_p, sin_p = math.cos(self._path_rad), math.sin(self._path_rad)
-        cross_track = -north_m * sin_p + east_m * cos_p
-        kappa = float(self._params["NAV_LOS_KI"])
-        shifted = cross_track + kappa * self._integral_m
-        self._integral_m += dt_s * lookahead * cross_track / (lookahead**2 + shifted**2)
-        limit = float(self._params["NAV_LOS_IMAX"])
+            return Guidance(bearing, self._speed(leg, distance_m, 0.0), distance_m, 0.0, bearing)
+        cross_track = -north_m * math.sin(self._path_rad) + east_m * math.cos(self._path_rad)
+        self._learn_crab(leg, nav, dt_s)
+        lookahead = lookahead_m(float(p["NAV_LOS_DIST"]), float(p["NAV_LOS_TIME"]), leg.speed_m_s)
+        kappa = float(p["NAV_LOS_KI"])
+        limit = float(p["NAV_LOS_IMAX"])
+        if abs(cross_track) <= float(p["NAV_LOS_IZONE"]) and abs(wrap_pi(self._path_rad - self.crab_rad - nav.yaw_rad)) <= INTEGRATE_HEADING_RAD:
+            self._integral_m += dt_s * ilos_integral_rate(cross_track, self._integral_m, kappa, lookahead)
         self._integral_m = max(-limit, min(limit, self._integral_m))
-        heading = wrap_pi(self._path_rad - math.atan((cross_track + kappa * self._integral_m) / lookahead))
-        return Guidance(heading, self._speed(leg, distance_m), distance_m, cross_track, bearing)
+        course = ilos_course_rad(self._path_rad, cross_track, self._integral_m, kappa, lookahead)
+        heading = wrap_pi(course - self.crab_rad)
+        speed = self._speed(leg, distance_m, wrap_pi(heading - nav.yaw_rad))
+        return Guidance(heading, speed, distance_m, cross_track, bearing)
 
     def _start_leg(self, leg: Leg, key: tuple) -> None:
         self._leg_key = key
         self._integral_m = 0.0
+        self._smoother.reset()
         self._frame = LocalFrame(leg.origin.lat_deg, leg.origin.lon_deg)
         target_n, target_e = self._frame.to_ne(leg.target.lat_deg, leg.target.lon_deg)
         self._path_rad = math.atan2(target_e, target_n)
 
-    def _speed(self, leg: Leg, distance_m: float) -> float:
-        """Leg speed, ramped down over NAV_SLOW_DIST before a point with a hold."""
+    def _learn_crab(self, leg: Leg, nav: NavState, dt_s: float) -> None:
+        """Low-pass the measured crab angle while the boat makes way on a steady course."""
+        time_constant = float(self._params["NAV_CRAB_TC"])
+        if time_constant <= 0.0:
+            self.crab_rad = 0.0
+            return
+        if nav.ground_speed_m_s < CRAB_MIN_SPEED_SHARE * leg.speed_m_s:
+            return
+        course = math.atan2(nav.vel_ned_m_s[1], nav.vel_ned_m_s[0])
+        measured = wrap_pi(course - nav.yaw_rad)
+        if abs(measured) > CRAB_MAX_RAD or abs(nav.rates_rad_s[2]) > math.radians(10.0):
+            return
+        self.crab_rad += first_order_gain(dt_s, time_constant) * (measured - self.crab_rad)
+
+    def _speed(self, leg: Leg, distance_m: float, heading_error_rad: float) -> float:
+        """Leg speed, ramped down over NAV_SLOW_DIST before a hold and slowed in sharp turns."""
+        speed = leg.speed_m_s * turn_speed_share(heading_error_rad, float(self._params["NAV_TURN_SPEED"]))
         slow = float(self._params["NAV_SLOW_DIST"])
         if leg.hold_time_s <= 0 or slow <= 0:
-            return leg.speed_m_s
-        floor = 0.3 * leg.speed_m_s
-        return max(floor, min(leg.speed_m_s, leg.speed_m_s * distance_m / slow))
+            return speed
+        floor = STOP_SPEED_SHARE * leg.speed_m_s
+        return max(floor, min(speed, leg.speed_m_s * distance_m / slow))

@@ -147,13 +147,14 @@ def test_fence_breach_sends_the_boat_home(tmp_path):
 
 
 def test_weed_in_the_propeller_holds_the_boat(tmp_path):
-    scenario = parse_scenario({"propeller": {"fouled_from_s": 20.0, "fouled_thrust": 0.0}})
+    # fouled half-way along the second leg, in a steady run (not while accelerating out of a hold)
+    scenario = parse_scenario({"propeller": {"fouled_from_s": 30.0, "fouled_thrust": 0.0}})
     loop = ClosedLoop(tmp_path, scenario=scenario)
     try:
         start_mission(loop)
         held = mode_change_time(loop, ModeNumber.HOLD, 60.0)
         assert held is not None and Failsafe.STUCK in loop.vehicle.failsafes.active
-        assert loop.sim.time_s > 20.0 + loop.vehicle.params["FS_STUCK_TIME"]
+        assert loop.sim.time_s > 30.0 + loop.vehicle.params["FS_STUCK_TIME"]
         assert any("Stuck Failsafe: HOLD" in t for t in loop.texts())
     finally:
         loop.close()

@@ -8,6 +8,10 @@ starboard of the path), the look-ahead Delta (NAV_LOS_DIST) and the integral gai
     y_int <- y_int + dt * Delta * y / (Delta^2 + (y + kappa * y_int)^2), |y_int| <= NAV_LOS_IMAX,
 
 so with kappa = 0 it aims at the point Delta ahead of the boat's projection on the leg.
+Delta = max(NAV_LOS_DIST, NAV_LOS_TIME * U) = max(3, 2 * 1.5) = 3 m here, kappa = 0.1, and the
+integral grows only within NAV_LOS_IZONE = 1 m with the bow within 20 deg of the path. With the
+boat at rest the crab angle is not learnt and the cross-track observer sees the position as
+it is; tests that move the boat between steps turn the observer off (NAV_XTE_TC = 0).
 Boat positions are placed in a local north/east frame at the leg's origin, so the
 navigator's own frame sees them exactly where the test put them.
 """
@@ -88,42 +92,56 @@ def test_with_no_integral_the_heading_points_at_the_look_ahead_point_on_the_leg(
 
 
 def test_a_steady_cross_track_error_integrates_and_turns_the_boat_further_toward_the_line():
-    """Northbound, y = 1 m held, Delta = 3, kappa = 0.05, dt = 1 s.
-    Step 1: y_int = 3 * 1 / (9 + 1) = 0.3, psi_d = -atan((1 + 0.05 * 0.3) / 3) = -atan(1.015 / 3).
-    Step 2: y_int = 0.3 + 3 / (9 + 1.015^2) = 0.3 + 0.299095..., psi_d = -atan((1 + 0.05 y_int) / 3)."""
+    """Northbound, y = 0.5 m held (inside NAV_LOS_IZONE = 1 m, bow on the path), Delta = 3,
+    kappa = 0.1, dt = 1 s. Step 1: y_int = 3 * 0.5 / (9 + 0.25), psi_d = -atan((0.5 + 0.1 y_int) / 3).
+    Step 2: y_int += 3 * 0.5 / (9 + (0.5 + 0.1 y_int)^2)."""
     leg = leg_from(LAKE, 100.0, 0.0)
     nav = navigator()
-    kappa = 0.05
-    first = nav.guide(leg, boat_at(leg, 10.0, 1.0), 1.0)
-    assert first.heading_rad == pytest.approx(-math.atan(1.015 / 3.0), abs=1e-6)
-    second = nav.guide(leg, boat_at(leg, 10.0, 1.0), 1.0)
-    y_int = 0.3 + 3.0 / (9.0 + 1.015**2)
-    assert second.heading_rad == pytest.approx(-math.atan((1.0 + kappa * y_int) / 3.0), abs=1e-6)
-    assert second.heading_rad < first.heading_rad < -math.atan(1.0 / 3.0)
+    kappa = 0.1
+    first = nav.guide(leg, boat_at(leg, 10.0, 0.5), 1.0)
+    y_int = 1.5 / 9.25
+    assert first.heading_rad == pytest.approx(-math.atan((0.5 + kappa * y_int) / 3.0), abs=1e-6)
+    second = nav.guide(leg, boat_at(leg, 10.0, 0.5), 1.0)
+    y_int += 1.5 / (9.0 + (0.5 + kappa * y_int) ** 2)
+    assert second.heading_rad == pytest.approx(-math.atan((0.5 + kappa * y_int) / 3.0), abs=1e-6)
+    assert second.heading_rad < first.heading_rad < -math.atan(0.5 / 3.0)
 
 
 def test_the_cross_track_integral_is_limited_by_nav_los_imax():
-    """Held long enough, y_int stops at NAV_LOS_IMAX = 5 m: psi_d = -atan((1 + 0.05 * 5) / 3)."""
+    """Held long enough, y_int stops at NAV_LOS_IMAX = 5 m: psi_d = -atan((0.5 + 0.1 * 5) / 3)."""
     leg = leg_from(LAKE, 100.0, 0.0)
     nav = navigator()
-    for _ in range(200):
-        guidance = nav.guide(leg, boat_at(leg, 10.0, 1.0), 1.0)
-    assert guidance.heading_rad == pytest.approx(-math.atan(1.25 / 3.0), abs=1e-6)
+    for _ in range(400):
+        guidance = nav.guide(leg, boat_at(leg, 10.0, 0.5), 1.0)
+    assert guidance.heading_rad == pytest.approx(-math.atan(1.0 / 3.0), abs=1e-6)
+
+
+def test_the_integral_does_not_grow_while_capturing_the_line_or_turning():
+    """2 m off (beyond NAV_LOS_IZONE), or 0.5 m off with the bow 30 deg from the path: pure LOS."""
+    leg = leg_from(LAKE, 100.0, 0.0)
+    nav = navigator()
+    for _ in range(20):
+        far = nav.guide(leg, boat_at(leg, 10.0, 2.0), 1.0)
+    assert far.heading_rad == pytest.approx(-math.atan(2.0 / 3.0), abs=1e-9)
+    nav = navigator()
+    for _ in range(20):
+        turning = nav.guide(leg, boat_at(leg, 10.0, 0.5, yaw_rad=math.radians(30.0)), 1.0)
+    assert turning.heading_rad == pytest.approx(-math.atan(0.5 / 3.0), abs=1e-9)
 
 
 def test_reset_and_a_new_leg_both_forget_the_integral():
-    """After reset (or on a new leg) the first step with dt = 0 is the pure LOS answer -atan(1 / 3)."""
+    """After reset (or on a new leg) the first step with dt = 0 is the pure LOS answer -atan(0.5 / 3)."""
     leg = leg_from(LAKE, 100.0, 0.0)
     nav = navigator()
     for _ in range(20):
-        nav.guide(leg, boat_at(leg, 10.0, 1.0), 1.0)
+        nav.guide(leg, boat_at(leg, 10.0, 0.5), 1.0)
     nav.reset()
-    assert nav.guide(leg, boat_at(leg, 10.0, 1.0), 0.0).heading_rad == pytest.approx(-math.atan(1.0 / 3.0), abs=1e-6)
+    assert nav.guide(leg, boat_at(leg, 10.0, 0.5), 0.0).heading_rad == pytest.approx(-math.atan(0.5 / 3.0), abs=1e-6)
     for _ in range(20):
-        nav.guide(leg, boat_at(leg, 10.0, 1.0), 1.0)
+        nav.guide(leg, boat_at(leg, 10.0, 0.5), 1.0)
     next_leg = leg_from(LAKE, 100.0, 0.0, seq=2)
-    assert nav.guide(next_leg, boat_at(next_leg, 10.0, 1.0), 0.0).heading_rad == pytest.approx(
-        -math.atan(1.0 / 3.0), abs=1e-6)
+    assert nav.guide(next_leg, boat_at(next_leg, 10.0, 0.5), 0.0).heading_rad == pytest.approx(
+        -math.atan(0.5 / 3.0), abs=1e-6)
 
 
 def test_distance_and_bearing_to_the_target_are_reported():
@@ -151,7 +169,7 @@ def test_before_a_hold_the_speed_ramps_down_over_nav_slow_dist_to_a_floor_of_thi
     """speed = max(0.3 v, min(v, v * d / NAV_SLOW_DIST)), NAV_SLOW_DIST = 4 m, v = 1.5 m/s:
     d = 10 m -> 1.5; d = 2 m -> 0.75; d = 0.5 m -> max(0.45, 0.1875) = 0.45."""
     leg = leg_from(LAKE, 100.0, 0.0, hold_time_s=5.0)
-    nav = navigator()
+    nav = navigator(NAV_XTE_TC=0.0)
     assert nav.guide(leg, boat_at(leg, 90.0, 0.0), 0.1).speed_m_s == pytest.approx(1.5)
     assert nav.guide(leg, boat_at(leg, 98.0, 0.0), 0.1).speed_m_s == pytest.approx(0.75, abs=1e-6)
     assert nav.guide(leg, boat_at(leg, 99.5, 0.0), 0.1).speed_m_s == pytest.approx(0.45, abs=1e-6)
@@ -186,7 +204,7 @@ def test_an_eastbound_leg_across_the_antimeridian_is_due_east_and_short():
     target = GeoPoint(-16.8, -179.9995)
     leg = Leg(seq=1, command=mavlink.MAV_CMD_NAV_WAYPOINT, origin=ANTIMERIDIAN_FIJI, target=target,
               acceptance_radius_m=2.0, hold_time_s=0.0, speed_m_s=SPEED_M_S)
-    nav = navigator()
+    nav = navigator(NAV_XTE_TC=0.0)
     start = nav.guide(leg, boat_at(leg, 0.0, 0.0), 0.1)
     assert start.distance_m == pytest.approx(distance_m(ANTIMERIDIAN_FIJI, target), abs=1e-3)
     assert 100.0 < start.distance_m < 110.0
@@ -202,7 +220,7 @@ def test_across_the_antimeridian_the_cross_track_sign_and_the_arrival_hold():
     target = GeoPoint(-16.8, -179.9995)
     leg = Leg(seq=1, command=mavlink.MAV_CMD_NAV_WAYPOINT, origin=ANTIMERIDIAN_FIJI, target=target,
               acceptance_radius_m=2.0, hold_time_s=0.0, speed_m_s=SPEED_M_S)
-    nav = navigator()
+    nav = navigator(NAV_XTE_TC=0.0)
     length = nav.guide(leg, boat_at(leg, 0.0, 0.0), 0.0).distance_m
     guidance = nav.guide(leg, boat_at(leg, -2.0, length - 20.0), 0.0)
     assert guidance.cross_track_m == pytest.approx(2.0, abs=1e-6)

@@ -1,41 +1,88 @@
-"""Station keeping: drift inside the radius, return beyond it, with hysteresis at the edge."""
+"""Station keeping's states: return from beyond the radius, hold bow-on close to the spot, turn round
+when a current from astern carries the boat off. Positions are taken raw (NAV_XTE_TC = 0) so a test
+can move the boat between steps."""
 
 import math
 
 from mission.geodesy import LocalFrame
-from mavboat.navigation.station import DRIFT, StationKeeper
-from mavboat.params import ParamRegistry
-from mavboat.navigation import station
-from mavboat.mission_runner import PARAMS as MISSION_PARAMS
+from mavboat.navigation.station import StationKeeper
+from mavboat.parameters import declared_params
 from mavboat.state import NavState
 
 TARGET = (43.936445, 11.465400)
 
 
-def nav_at(north_m, east_m, yaw_rad=0.0):
+def nav_at(north_m, east_m, yaw_rad=0.0, velocity=(0.0, 0.0), time_s=0.0):
     point = LocalFrame(*TARGET).to_latlon(north_m, east_m)
-    return NavState(0.0, point.lat_deg, point.lon_deg, 0.0, (0.0, 0.0, 0.0), 0.0, 0.0, yaw_rad, (0.0, 0.0, 0.0), True, True)
+    return NavState(time_s, point.lat_deg, point.lon_deg, 0.0, (*velocity, 0.0), 0.0, 0.0, yaw_rad, (0.0, 0.0, 0.0),
+                    True, True)
 
 
-def params():
-    return ParamRegistry((*station.PARAMS, *MISSION_PARAMS))
+def params(**values):
+    p = declared_params()
+    p.set("NAV_XTE_TC", 0.0)
+    for name, value in values.items():
+        p.set(name, value)
+    return p
 
 
-def test_drifts_inside_returns_beyond_and_keeps_returning_until_half_the_radius():
+def test_beyond_the_radius_it_returns_and_holds_once_within_half_of_it():
     keeper, p = StationKeeper(), params()
-    radius = p["LOIT_RADIUS"]
-    assert keeper.setpoint(*TARGET, nav_at(0.9 * radius, 0.0), p) == DRIFT
-    back = keeper.setpoint(*TARGET, nav_at(1.2 * radius, 0.0, yaw_rad=math.pi), p)
-    assert back.heading_rad is not None and abs(abs(back.heading_rad) - math.pi) < 1e-6  # due south, home
-    assert back.speed_m_s > 0
-    # GPS noise puts it back just inside the radius: it keeps coming, it does not toggle
-    assert keeper.setpoint(*TARGET, nav_at(0.9 * radius, 0.0, yaw_rad=math.pi), p) != DRIFT
-    assert keeper.setpoint(*TARGET, nav_at(0.4 * radius, 0.0, yaw_rad=math.pi), p) == DRIFT
-    assert keeper.setpoint(*TARGET, nav_at(0.9 * radius, 0.0, yaw_rad=math.pi), p) == DRIFT
+    assert keeper.setpoint(*TARGET, nav_at(3.0, 0.0, yaw_rad=math.pi), p).speed_m_s > 0 and keeper.returning
+    # GPS noise puts it just inside the radius: it keeps returning, it does not toggle
+    keeper.setpoint(*TARGET, nav_at(1.8, 0.0, yaw_rad=math.pi), p)
+    assert keeper.returning
+    keeper.setpoint(*TARGET, nav_at(0.9, 0.0, yaw_rad=math.pi), p)
+    assert not keeper.returning
+    assert keeper.hold_heading_rad == math.pi  # the heading it came in on
 
 
-def test_return_speed_grows_with_distance_and_is_capped():
+def test_a_spot_beyond_the_radius_but_off_the_bow_is_held_on_to_not_circled():
+    """Holding bow south, the spot 2.5 m ahead (beyond 2 m, within 60 deg of the bow): it holds on;
+    5 m ahead (beyond twice the radius): it returns."""
     keeper, p = StationKeeper(), params()
-    near = keeper.setpoint(*TARGET, nav_at(3.0, 0.0, yaw_rad=math.pi), p).speed_m_s
-    far = keeper.setpoint(*TARGET, nav_at(100.0, 0.0, yaw_rad=math.pi), p).speed_m_s
-    assert 0 < near < far == p["WP_SPEED"]
+    keeper.setpoint(*TARGET, nav_at(0.5, 0.0, yaw_rad=math.pi), p)
+    keeper.setpoint(*TARGET, nav_at(2.5, 0.0, yaw_rad=math.pi), p)
+    assert not keeper.returning
+    keeper.setpoint(*TARGET, nav_at(5.0, 0.0, yaw_rad=math.pi), p)
+    assert keeper.returning
+
+
+def test_a_spot_beyond_the_radius_abeam_makes_it_return():
+    keeper, p = StationKeeper(), params()
+    keeper.setpoint(*TARGET, nav_at(0.5, 0.0, yaw_rad=math.pi), p)
+    keeper.setpoint(*TARGET, nav_at(0.0, 2.5, yaw_rad=math.pi), p)
+    assert keeper.returning
+
+
+def test_carried_off_bow_first_by_a_current_from_astern_it_turns_round_and_takes_the_opposite_heading():
+    """Holding bow north, the spot 0.6 m astern (beyond a quarter of the radius) and the boat still
+    making 0.2 m/s north with the motor stopped: it returns at once and will hold bow south."""
+    keeper, p = StationKeeper(), params()
+    keeper.setpoint(*TARGET, nav_at(0.1, 0.0, yaw_rad=0.0), p)
+    assert keeper.hold_heading_rad == 0.0
+    keeper.setpoint(*TARGET, nav_at(0.6, 0.0, yaw_rad=0.0, velocity=(0.2, 0.0)), p)
+    assert keeper.returning and abs(keeper.hold_heading_rad) == math.pi
+
+
+def test_drifting_back_down_current_with_the_bow_into_it_is_not_turning_round():
+    """Holding bow north, pushed 0.6 m south (the spot ahead): it holds on and asks for speed."""
+    keeper, p = StationKeeper(), params()
+    keeper.setpoint(*TARGET, nav_at(0.1, 0.0, yaw_rad=0.0), p)
+    out = keeper.setpoint(*TARGET, nav_at(-0.6, 0.0, yaw_rad=0.0, velocity=(-0.2, 0.0)), p)
+    assert not keeper.returning and out.speed_m_s > 0
+
+
+def test_reset_forgets_the_hold_heading_and_the_return():
+    keeper, p = StationKeeper(), params()
+    keeper.setpoint(*TARGET, nav_at(3.0, 0.0, yaw_rad=math.pi), p)
+    keeper.reset()
+    assert not keeper.returning and keeper.hold_heading_rad is None
+
+
+def test_a_new_target_starts_afresh():
+    keeper, p = StationKeeper(), params()
+    keeper.setpoint(*TARGET, nav_at(3.0, 0.0, yaw_rad=math.pi), p)
+    other = LocalFrame(*TARGET).to_latlon(3.0, 0.0)
+    keeper.setpoint(other.lat_deg, other.lon_deg, nav_at(3.0, 0.0, yaw_rad=math.pi), p)
+    assert not keeper.returning and keeper.hold_heading_rad == math.pi

@@ -2,11 +2,12 @@
 
 Rudder commands are normalised: +1 is 45 deg of rudder to starboard (RUDDER_MAX_RAD).
 
-Default controller (NAV_TYPE 0), at the declared defaults STR_ANG_P = 0.9, STR_ANG_I = 0.1 /s,
-STR_RATE_D = 0.2 s, STR_ANG_IMAX = 10 deg, CRUISE_SPEED = 1.67 m/s, gains scaled by
-s = min(4, (CRUISE_SPEED / max(speed, 0.5))^2):
+Default controller (NAV_TYPE 0), at the declared defaults STR_ANG_P = 0.62, STR_ANG_I = 0.15 /s,
+STR_RATE_D = 0.07 s, STR_ANG_IMAX = 10 deg, STR_I_ERR = 15 deg, STR_NOMOTO_K = 2.3 /s,
+STR_SLEW = 300 deg/s, CRUISE_SPEED = 1.67 m/s, gains scaled by s = min(4, (CRUISE_SPEED /
+max(speed, 0.5))^2) and the damping by s_d = min(2, CRUISE_SPEED / max(speed, 0.5)):
 
-    delta = s * (Kp e + sum(Ki e dt)) - s * Kd r,  e = wrap(psi_d - psi),  |delta| <= 45 deg.
+    delta = s (Kp e + sum(Ki e dt)) - s_d Kd (r - r_d) + r_d / K(U),  e = wrap(psi_d - psi),  |delta| <= 45 deg.
 
 Seed rudder PID (NAV_TYPE 1), as the thesis' modified PID_v1: every 50 ms,
 output = Kp e + I + D with I += Ki e 0.05 clamped to +-SEED_STR_IMAX (10 deg), D on the
@@ -60,91 +61,131 @@ def cruise_speed() -> float:
 
 # --- the default heading controller ---------------------------------------------------------------
 
+KP, KI, KD = 0.62, 0.15, 0.07
+
+
 def test_a_heading_error_to_starboard_gives_proportional_starboard_rudder_at_cruise_speed():
-    """e = +10 deg, s = 1, dt = 0 (no integral yet): 0.9 * 10 = 9 deg, 9 / 45 = 0.2."""
+    """e = +10 deg, s = 1, dt = 0 (no integral yet): 0.62 * 10 = 6.2 deg, 6.2 / 45."""
     out = steer(controller(), math.radians(10.0), 0.0, 0.0, cruise_speed(), 0.0)
-    assert out.rudder == pytest.approx(0.2, rel=1e-6)
-    assert out.terms.p == pytest.approx(0.9 * math.radians(10.0), rel=1e-6)
+    assert out.rudder == pytest.approx(6.2 / 45.0, rel=1e-6)
+    assert out.terms.p == pytest.approx(KP * math.radians(10.0), rel=1e-6)
 
 
 def test_the_error_is_wrapped_so_the_boat_turns_the_short_way_across_north_and_south():
-    """psi_d = 170 deg, psi = -170 deg: the short turn is -20 deg (to port): 0.9 * -20 / 45 = -0.4.
-    psi_d = -175 deg, psi = 175 deg: +10 deg (to starboard): +0.2."""
+    """psi_d = 170 deg, psi = -170 deg: the short turn is -20 deg (to port): 0.62 * -20 / 45.
+    psi_d = -175 deg, psi = 175 deg: +10 deg (to starboard)."""
     c = controller()
     across_south = steer(c, math.radians(170.0), math.radians(-170.0), 0.0, cruise_speed(), 0.0)
-    assert across_south.rudder == pytest.approx(-0.4, rel=1e-6)
+    assert across_south.rudder == pytest.approx(-12.4 / 45.0, rel=1e-6)
     assert across_south.terms.error == pytest.approx(math.radians(-20.0))
     c.reset()
     assert steer(c, math.radians(-175.0), math.radians(175.0), 0.0, cruise_speed(), 0.0).rudder == pytest.approx(
-        0.2, rel=1e-6)
+        6.2 / 45.0, rel=1e-6)
 
 
 def test_the_yaw_rate_is_damped_with_counter_rudder():
-    """On course, turning to starboard at 0.1 rad/s: delta = -0.2 * 0.1 = -0.02 rad, -0.02 / (pi / 4)."""
+    """On course, turning to starboard at 0.1 rad/s: delta = -0.07 * 0.1 = -0.007 rad."""
     out = steer(controller(), 0.0, 0.0, 0.1, cruise_speed(), 0.02)
-    assert out.terms.d == pytest.approx(-0.02, rel=1e-6)
-    assert out.rudder == pytest.approx(-0.02 / RUDDER_MAX_RAD, rel=1e-6)
+    assert out.terms.d == pytest.approx(-KD * 0.1, rel=1e-6)
+    assert out.rudder == pytest.approx(-KD * 0.1 / RUDDER_MAX_RAD, rel=1e-6)
 
 
 def test_the_derivative_acts_on_the_measured_rate_so_a_new_heading_gives_no_kick():
-    """A set-point step of 30 deg with the boat not turning: D = 0, only P acts (0.9 * 30 / 45 = 0.6)."""
+    """A set-point step of 30 deg with the boat not turning, dt = 0: no D, no turn rate fed
+    forward, only P acts (0.62 * 30 / 45)."""
     c = controller()
     steer(c, 0.0, 0.0, 0.0, cruise_speed(), 0.02)
     step = steer(c, math.radians(30.0), 0.0, 0.0, cruise_speed(), 0.0)
-    assert step.terms.d == 0.0 and step.rudder == pytest.approx(0.6, rel=1e-6)
+    assert step.terms.d == 0.0 and step.terms.ff == 0.0
+    assert step.terms.output == pytest.approx(KP * 30.0 / 45.0 * RUDDER_MAX_RAD, rel=1e-6)
 
 
-def test_gains_grow_with_the_square_of_the_speed_deficit_up_to_four_times():
-    """Rudder authority ~ U^2: at half the cruise speed s = 4 (36 deg for e = 10 deg, 0.8); at a
-    quarter (s = 16) and below 0.5 m/s it is capped at 4; at twice cruise s = 1/4 (2.25 deg, 0.05)."""
+def test_a_turning_set_point_feeds_its_turn_rate_forward_through_nomoto_k():
+    """psi_d moving at 10 deg/s (0.1 deg per 10 ms step) for 3 s: the filtered rate reaches
+    10 deg/s (1 - exp(-3 / 0.3)); at cruise speed K = 2.3 /s, so ff = 0.1745 / 2.3 rad, and
+    the damping acts on r - r_d (zero when the boat turns at the desired rate)."""
+    c = controller()
+    rate = math.radians(10.0)
+    for step in range(301):
+        desired = rate * step * 0.01
+        out = steer(c, desired, desired, rate, cruise_speed(), 0.01)
+    assert out.terms.ff == pytest.approx(rate / 2.3, rel=1e-3)
+    assert out.terms.d == pytest.approx(0.0, abs=1e-4)
+
+
+def test_gains_fall_with_the_square_of_the_speed_up_to_four_times():
+    """Rudder authority ~ U^2: at half the cruise speed s = 4 (4 * 6.2 deg for e = 10 deg);
+    at a quarter and below 0.5 m/s it is capped at 4; at twice cruise s = 1/4."""
     error = math.radians(10.0)
     cruise = cruise_speed()
-    assert steer(controller(), error, 0.0, 0.0, cruise / 2, 0.0).rudder == pytest.approx(0.8, rel=1e-6)
-    assert steer(controller(), error, 0.0, 0.0, cruise / 4, 0.0).rudder == pytest.approx(0.8, rel=1e-6)
-    assert steer(controller(), error, 0.0, 0.0, 0.0, 0.0).rudder == pytest.approx(0.8, rel=1e-6)
-    assert steer(controller(), error, 0.0, 0.0, 2 * cruise, 0.0).rudder == pytest.approx(0.05, rel=1e-6)
+    four = 4 * 6.2 / 45.0
+    assert steer(controller(), error, 0.0, 0.0, cruise / 2, 0.0).rudder == pytest.approx(four, rel=1e-6)
+    assert steer(controller(), error, 0.0, 0.0, cruise / 4, 0.0).rudder == pytest.approx(four, rel=1e-6)
+    assert steer(controller(), error, 0.0, 0.0, 0.0, 0.0).rudder == pytest.approx(four, rel=1e-6)
+    assert steer(controller(), error, 0.0, 0.0, 2 * cruise, 0.0).rudder == pytest.approx(6.2 / 45.0 / 4, rel=1e-6)
+
+
+def test_the_rate_damping_is_scheduled_with_the_speed_ratio_up_to_twice():
+    """At half the cruise speed the yaw-rate damping is 2 * 0.07 per rad/s (not 4 times)."""
+    out = steer(controller(), 0.0, 0.0, 0.1, cruise_speed() / 2, 0.02)
+    assert out.terms.d == pytest.approx(-2 * KD * 0.1, rel=1e-6)
 
 
 def test_speed_scaling_off_keeps_the_cruise_gains_at_any_speed():
     out = steer(controller(STR_SPD_SCALE=0), math.radians(10.0), 0.0, 0.0, 0.3, 0.0)
-    assert out.rudder == pytest.approx(0.2, rel=1e-6)
+    assert out.rudder == pytest.approx(6.2 / 45.0, rel=1e-6)
 
 
 def test_a_large_error_saturates_the_rudder_at_forty_five_degrees():
-    """e = 90 deg: 0.9 * 90 = 81 deg, limited to 45 deg (+1), and flagged saturated; -1 the other way."""
+    """e = 90 deg: 0.62 * 90 = 56 deg, limited to 45 deg (+1), and flagged saturated; -1 the other way."""
     out = steer(controller(), math.radians(90.0), 0.0, 0.0, cruise_speed(), 0.02)
     assert out.rudder == 1.0 and out.terms.saturated
     assert steer(controller(), math.radians(-90.0), 0.0, 0.0, cruise_speed(), 0.02).rudder == -1.0
 
 
 def test_a_steady_error_is_integrated_up_to_str_ang_imax():
-    """e = 30 deg held, dt = 1 s: I grows by 0.1 * 30 = 3 deg a step and stops at 10 deg;
-    P = 27 deg, so the rudder settles at (27 + 10) / 45 = 0.8222 (never saturated)."""
+    """e = 10 deg held (inside STR_I_ERR = 15 deg), dt = 1 s: I grows by 0.15 * 10 = 1.5 deg a
+    step and stops at 10 deg; P = 6.2 deg, so the rudder settles at (6.2 + 10) / 45."""
     c = controller()
-    e = math.radians(30.0)
+    e = math.radians(10.0)
     first = steer(c, e, 0.0, 0.0, cruise_speed(), 1.0)
-    assert math.degrees(first.terms.i) == pytest.approx(3.0, rel=1e-6)
+    assert math.degrees(first.terms.i) == pytest.approx(1.5, rel=1e-6)
     for _ in range(10):
         out = steer(c, e, 0.0, 0.0, cruise_speed(), 1.0)
     assert math.degrees(out.terms.i) == pytest.approx(10.0, rel=1e-6)
-    assert out.rudder == pytest.approx(37.0 / 45.0, rel=1e-6)
+    assert out.rudder == pytest.approx(16.2 / 45.0, rel=1e-6)
+
+
+def test_the_integral_does_not_grow_far_from_the_set_point():
+    """e = 30 deg (beyond STR_I_ERR = 15 deg, a turn, not a disturbance): the integral stays 0."""
+    c = controller()
+    for _ in range(20):
+        out = steer(c, math.radians(30.0), 0.0, 0.0, cruise_speed(), 1.0)
+    assert out.terms.i == 0.0
 
 
 def test_the_integral_does_not_wind_up_while_the_rudder_is_hard_over():
-    """e = 60 deg (P = 54 deg > 45): the integrator stays at 0 however long; when the error
-    drops to 5 deg the rudder is P alone at once: 4.5 / 45 = 0.1 (+ one step of I)."""
+    """e = 12 deg at a quarter of the cruise speed (s = 4: P = 0.52 rad) with the boat swinging
+    to port at 2 rad/s (s_d = 2: D = +0.28 rad): 0.80 rad > 45 deg, the rudder is hard over and
+    the integral stays 0."""
     c = controller()
     for _ in range(100):
-        steer(c, math.radians(60.0), 0.0, 0.0, cruise_speed(), 0.1)
-    small = steer(c, math.radians(5.0), 0.0, 0.0, cruise_speed(), 0.1)
-    assert small.terms.i == pytest.approx(0.1 * math.radians(5.0) * 0.1, rel=1e-6)
-    assert small.rudder == pytest.approx((4.5 + 0.05) / 45.0, rel=1e-5)
+        out = c.update(math.radians(12.0), nav(0.0, -2.0, cruise_speed() / 4), 0.1, 0.0)
+    assert out.rudder == 1.0 and out.terms.i == 0.0
+
+
+def test_the_rudder_command_moves_at_most_str_slew():
+    """From centred to a full-rudder demand in one 50 ms step: 300 deg/s * 0.05 s = 15 deg."""
+    c = controller()
+    steer(c, 0.0, 0.0, 0.0, cruise_speed(), 0.05)
+    out = steer(c, math.radians(90.0), 0.0, 0.0, cruise_speed(), 0.05)
+    assert out.rudder == pytest.approx(15.0 / 45.0, rel=1e-6)
 
 
 def test_reset_forgets_the_heading_integral():
     c = controller()
     for _ in range(5):
-        steer(c, math.radians(20.0), 0.0, 0.0, cruise_speed(), 1.0)
+        steer(c, math.radians(10.0), 0.0, 0.0, cruise_speed(), 1.0)
     c.reset()
     assert steer(c, 0.0, 0.0, 0.0, cruise_speed(), 0.0).rudder == 0.0
 
