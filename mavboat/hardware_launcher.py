@@ -21,7 +21,7 @@ from pathlib import Path
 
 from mavboat.clock import MonotonicClock
 from mavboat.hal.config import BoatConfig, ConfigError, load_config
-from mavboat.hal.hardware import HardwareBackend, PortOpenError
+from mavboat.hal.hardware import BOARD_LOST_TEXT, HardwareBackend, PortOpenError
 from mavboat.launcher import LaunchError, recorded_vehicle, start_recording
 from mavboat.link.budget import LinkBudget, serial_baud
 from mavboat.link.endpoint import Endpoint, LinkError
@@ -133,7 +133,7 @@ def announce(vehicle: Vehicle, backend: HardwareBackend) -> None:
     """Say what happened to the ports; with the IO board gone, HOLD (its motor is stopped already)."""
     for notice in backend.drain_notices():
         vehicle.status.send(notice.severity, notice.text)
-        if notice.text.startswith("IO board lost") and vehicle.state.armed:
+        if notice.text == BOARD_LOST_TEXT and vehicle.state.armed:
             vehicle.modes.set_mode(ModeNumber.HOLD, "IO board lost")
 
 

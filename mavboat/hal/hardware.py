@@ -25,6 +25,8 @@ from mavboat.hal.ubx_gps import UbxGps
 from mavboat.mavlink import mavlink
 from mavboat.state import ActuatorCommand
 
+BOARD_LOST_TEXT = "IO board lost: motor stopped"
+"""What the ground stations hear when the IO board goes (the launcher puts an armed boat in HOLD on it)."""
 SERVO_PERIOD_S = 0.02
 """SERVO_OUTPUT_RAW at most at the 50 Hz control rate, however fast the IMU comes."""
 
@@ -115,7 +117,7 @@ class HardwareBackend:
             if alive:
                 self._notices.append(Notice(mavlink.MAV_SEVERITY_INFO, "IO board up"))
             else:
-                self._notices.append(Notice(mavlink.MAV_SEVERITY_CRITICAL, "IO board lost: motor stopped"))
+                self._notices.append(Notice(mavlink.MAV_SEVERITY_CRITICAL, BOARD_LOST_TEXT))
 
     def drain_notices(self) -> list[Notice]:
         """What happened to the ports since the last call, oldest first."""

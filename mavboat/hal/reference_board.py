@@ -27,12 +27,12 @@ import tty
 from pathlib import Path
 from typing import Protocol
 
-from mavboat.hal.io_board import BOARD_COMPID, BOARD_SAFE_AFTER_S, MILLI_G_M_S2, MILLI_GAUSS_T, MILLI_RAD
+from mavboat.hal.io_board import (BOARD_COMPID, BOARD_SAFE_AFTER_S, HEARTBEAT_PERIOD_S, MILLI_G_M_S2, MILLI_GAUSS_T,
+                                  MILLI_RAD)
 from mavboat.mavlink import mavlink
 from mavboat.state import Vector3
 
 RC_PERIOD_S = 0.04
-HEARTBEAT_PERIOD_S = 1.0
 COMPUTER_SILENT_AFTER_S = 3.0
 """No HEARTBEAT from the computer for this long: outputs safe as well."""
 SAFE_US = 1500

@@ -6,7 +6,6 @@ the GPS and the IO board unplugged and plugged back, RTK corrections from a grou
 from __future__ import annotations
 
 import math
-import os
 import signal
 import subprocess
 import sys

@@ -9,7 +9,6 @@ import sys
 import time
 from pathlib import Path
 
-import pytest
 from pyrtcm import RTCMMessage
 
 from mavboat.mavlink import DIALECT, mavlink, mavutil
