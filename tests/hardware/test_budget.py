@@ -51,3 +51,20 @@ def test_serial_baud_of_urls() -> None:
     assert serial_baud("/dev/ttyUSB0,115200") == 115200
     assert serial_baud("/dev/serial/by-id/radio") == 57600
     assert serial_baud("udpout:127.0.0.1:14550") is None
+
+
+def test_without_radio_status_the_serial_queue_backs_off(monkeypatch: pytest.MonkeyPatch) -> None:
+    queued = {"bytes": 5000}
+    monkeypatch.setattr("mavboat.link.budget.queued_bytes", lambda fd: queued["bytes"])
+    budget = LinkBudget(FakeEndpoint(fd=7), 57600, NAMES, DEFAULT_INTERVALS_S)
+    budget.update(0.0)
+    budget.update(1.0)
+    assert budget.factor() == pytest.approx(2.25), "an XBee's queue a second deep: slower"
+    queued["bytes"] = 0
+    for second in range(2, 20):
+        budget.update(float(second))
+    assert budget.factor() == 1.0
+    budget.on_radio_status(10, 20.0)
+    queued["bytes"] = 0
+    budget.update(21.0)
+    assert budget.factor() == pytest.approx(1.5), "a radio that reports is believed over the queue"
