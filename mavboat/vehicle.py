@@ -226,13 +226,13 @@ class Vehicle:
         while not should_stop() and not self.reboot_requested:
             fds = list(backend_fds) + self.router.fds()
             try:
-                readable, _, _ = select.select(fds, [], [], wait_s)
+                readable, _, _ = select.select(fds, [], [], 0.0 if self.router.backlogged else wait_s)
             except InterruptedError:
                 continue
             if backend_fds.intersection(readable):
                 self.on_events(self.backend.poll())
             link_ready = [fd for fd in readable if fd not in backend_fds]
-            if link_ready:
+            if link_ready or self.router.backlogged:
                 self.router.poll(link_ready)
             wall = time.monotonic()
             if wall - stats.window_start_wall_s >= 1.0:

@@ -95,6 +95,11 @@ class Channel:
             return heapq.heappop(self._in_flight)[2]
         return None
 
+    @property
+    def in_flight(self) -> int:
+        """Datagrams sent and not yet delivered."""
+        return len(self._in_flight)
+
     def next_due_s(self) -> float | None:
         """When the next datagram arrives, if one is in flight."""
         return self._in_flight[0][0] if self._in_flight else None

@@ -19,8 +19,8 @@ logger = logging.getLogger(__name__)
 
 _NETWORK_SCHEMES = ("udpout", "udpin", "udp", "tcpin", "tcp", "udpbcast")
 DEFAULT_SERIAL_BAUD = 57600
-# Upper bound on one drain, so that a flood on one link cannot starve the loop.
-_MAX_MESSAGES_PER_DRAIN = 500
+MESSAGES_PER_RECEIVE = 64
+"""Upper bound on one drain, so that a flood on one link cannot starve the loop (the rest waits)."""
 # Frames held for one write are sent once they reach this many bytes: a datagram stays
 # within one Ethernet or Wi-Fi frame (1500 bytes less the IP and UDP headers).
 MAX_WRITE_BYTES = 1400
@@ -98,6 +98,8 @@ class Endpoint:
     stats: LinkStats = field(default_factory=LinkStats)
     # message name -> interval in seconds (0 disables) as asked by this link's ground station
     stream_intervals_s: dict[str, float] = field(default_factory=dict)
+    backlog: bool = False
+    """True when the last ``receive`` stopped at its limit: more may be waiting."""
     _outbox: bytearray = field(default_factory=bytearray, repr=False)
 
     @classmethod
@@ -178,20 +180,27 @@ class Endpoint:
             # A ground station that went away (ECONNREFUSED on UDP) must not stop the boat.
             logger.debug("send on %s failed: %s", self.url, exc)
 
-    def receive(self) -> list[mavlink.MAVLink_message]:
-        """Every message waiting on the link, without blocking; malformed bytes are counted, not raised."""
+    def receive(self, limit: int = MESSAGES_PER_RECEIVE) -> list[mavlink.MAVLink_message]:
+        """The messages waiting on the link, up to ``limit``, without blocking; malformed bytes are counted, not raised.
+
+        Each undecodable run and each message counts against ``limit``; ``backlog`` says
+        whether the drain stopped at it (more may be waiting, already read from the socket).
+        """
         messages = []
-        for _ in range(_MAX_MESSAGES_PER_DRAIN):
+        self.backlog = True
+        for _ in range(limit):
             try:
                 msg = self.conn.recv_msg()
             except OSError as exc:
                 logger.debug("receive on %s failed: %s", self.url, exc)
+                self.backlog = False
                 break
             except Exception as exc:  # a decoder fault on hostile input must not end the loop
                 self.stats.bad += 1
                 logger.debug("undecodable data on %s: %s", self.url, exc)
                 continue
             if msg is None:
+                self.backlog = False
                 break
             if msg.get_type() == "BAD_DATA":
                 self.stats.bad += 1

@@ -6,7 +6,7 @@ import logging
 from collections import defaultdict
 from typing import Callable, Iterable, Sequence
 
-from mavboat.link.endpoint import Endpoint
+from mavboat.link.endpoint import MESSAGES_PER_RECEIVE, Endpoint
 from mavboat.link.sequence import SequenceFilter
 from mavboat.link.signing import Verdict
 from mavboat.link.wire import MessagePayloads
@@ -70,22 +70,30 @@ class Router:
         if unsigned:
             self._unsigned_handlers[msg_type].append(handler)
 
+    @property
+    def backlogged(self) -> bool:
+        """True when a link has messages left from the last poll: poll again without waiting for a fd."""
+        return any(ep.backlog for ep in self.endpoints)
+
     def fds(self) -> list[int]:
         """Descriptors of the links that can be waited on (a TCP link's changes when a client connects)."""
         return [fd for fd in (ep.fd for ep in self.endpoints) if fd is not None]
 
     def poll(self, readable: Iterable[int] | None = None) -> int:
-        """Drain the links (only those whose fd is in ``readable`` when given); return messages handled.
+        """Drain the links (only those whose fd is in ``readable`` when given, and the backlogged); return messages handled.
 
-        The replies go out together when the links have been read.
+        Each link gives at most ``MESSAGES_PER_RECEIVE`` messages per poll (a flood on one
+        link neither starves the loop nor the other links); what is left waits for the next
+        poll, and the link is ``backlogged`` until then. The replies go out together when the
+        links have been read.
         """
         handled = 0
         ready = set(readable) if readable is not None else None
         with self.batch:
             for ep in self.endpoints:
-                if ready is not None and ep.fd is not None and ep.fd not in ready:
+                if ready is not None and ep.fd is not None and ep.fd not in ready and not ep.backlog:
                     continue
-                for msg in ep.receive():
+                for msg in ep.receive(MESSAGES_PER_RECEIVE):
                     if msg.get_srcSystem() == self.sysid and msg.get_srcComponent() == self.compid:
                         continue  # our own packets echoed back by a loop in the network
                     if not self.sequences.fresh(ep.index, msg.get_srcSystem(), msg.get_srcComponent(), msg.get_seq()):

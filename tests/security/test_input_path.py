@@ -1,0 +1,103 @@
+"""The input path under load and from several ground stations: a budget per poll, one transfer at a time."""
+
+from __future__ import annotations
+
+from benchmarks.ground_station import GroundStation, drive
+from benchmarks.link_rig import LinkRig
+from benchmarks.radio import LOSSLESS, survey_mission
+from mavboat.link.emulator import Impairments
+from mavboat.link.endpoint import MESSAGES_PER_RECEIVE
+from mavboat.mavlink import mavlink
+from mavboat.modes import ModeNumber
+from mission.items import MissionType
+
+CLEAN = Impairments()
+
+
+def heartbeat_frames(count: int, sysid: int = 240) -> list[bytes]:
+    mav = mavlink.MAVLink(None, srcSystem=sysid, srcComponent=190)
+    frames = []
+    for _ in range(count):
+        frames.append(bytes(mavlink.MAVLink_heartbeat_message(6, 8, 0, 0, 0, 3).pack(mav)))
+        mav.seq = (mav.seq + 1) & 0xFF
+    return frames
+
+
+def test_a_flood_on_one_link_is_taken_a_budget_per_poll_and_the_other_link_is_served(tmp_path):
+    rig = LinkRig(tmp_path, [(CLEAN, CLEAN), (CLEAN, CLEAN)])
+    try:
+        for frame in heartbeat_frames(500):
+            rig.links[0].up.put(frame)
+        rig.ground[1].mav.command_long_send(1, 1, mavlink.MAV_CMD_DO_SET_MODE, 0, 1, ModeNumber.HOLD, 0, 0, 0, 0, 0)
+        flooded, other = rig.router.endpoints
+        rig.router.poll()
+        assert flooded.stats.received == MESSAGES_PER_RECEIVE and rig.router.backlogged
+        assert rig.vehicle.state.mode.number == ModeNumber.HOLD  # the other link was not kept waiting
+        polls = 1
+        while rig.router.backlogged:
+            rig.router.poll()
+            polls += 1
+        assert flooded.stats.received == 500 and polls == -(-500 // MESSAGES_PER_RECEIVE)
+    finally:
+        rig.close()
+
+
+def two_stations(tmp_path):
+    rig = LinkRig(tmp_path, [(LOSSLESS, LOSSLESS), (LOSSLESS, LOSSLESS)])
+    return rig, GroundStation(rig.ground[0], rig.clock.now_s), GroundStation(rig.ground[1], rig.clock.now_s)
+
+
+def test_two_ground_stations_on_two_links_both_see_the_boat_each_answered_on_its_own(tmp_path):
+    rig, first, second = two_stations(tmp_path)
+    try:
+        results = drive(rig.step, [first, second], [first.fetch_parameters(), second.download_mission()],
+                        30.0, rig.clock.now_s)
+        assert len(results[0]) == len(rig.vehicle.params) and isinstance(results[1], list)
+        for station in (first, second):
+            assert station.latest["HEARTBEAT"].type == mavlink.MAV_TYPE_SURFACE_BOAT
+            assert "GLOBAL_POSITION_INT" in station.latest
+        first.latest.clear()
+        (mode,) = drive(rig.step, [first, second], [second.set_mode(ModeNumber.HOLD)], 10.0, rig.clock.now_s)
+        assert mode == ModeNumber.HOLD
+        for _ in range(150):
+            rig.step()
+            first.step()
+        assert first.latest["HEARTBEAT"].custom_mode == ModeNumber.HOLD  # the other station sees the change
+        assert "COMMAND_ACK" not in first.latest  # the answer went to the one who asked, on its link
+    finally:
+        rig.close()
+
+
+def test_one_mission_upload_at_a_time_the_second_is_denied_and_the_first_completes(tmp_path):
+    rig, first, second = two_stations(tmp_path)
+    try:
+        mine, theirs = survey_mission(20), survey_mission(5, offset=999)
+        upload = first.upload_mission(mine)
+        drive(rig.step, [first, second], [upload], 0.5, rig.clock.now_s)  # under way
+        intruder = [second.upload_mission(theirs),
+                    second.exchange(lambda _: mavlink.MAVLink_mission_clear_all_message(1, 1, 0),
+                                    lambda m: m.type if m.get_type() == "MISSION_ACK" else None, "clear")]
+        results = drive(rig.step, [first, second], [upload, *intruder], 60.0, rig.clock.now_s)
+        assert results[0] == mavlink.MAV_MISSION_ACCEPTED
+        assert "refused" in str(results[1]) and results[2] == mavlink.MAV_MISSION_DENIED
+        held = rig.vehicle.mission_service.missions[MissionType.MISSION].items
+        assert [(i.x, i.y) for i in held[1:]] == [(i.x, i.y) for i in mine[1:]]
+    finally:
+        rig.close()
+
+
+def test_the_link_failsafe_counts_only_the_configured_ground_station(tmp_path):
+    rig, first, second = two_stations(tmp_path)
+    try:
+        failsafes = rig.vehicle.failsafes
+        rig.vehicle.params.set("SYSID_MYGCS", first.ids[0])
+        for _ in range(300):  # 3 s: only the second station's heartbeats
+            rig.step()
+            second.step()
+        assert failsafes.last_gcs_heartbeat_s is None
+        for _ in range(120):
+            rig.step()
+            first.step()
+        assert failsafes.last_gcs_heartbeat_s is not None
+    finally:
+        rig.close()
