@@ -148,7 +148,7 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--flood-s", type=float, default=10.0, help="seconds of each paced run (0: none)")
     parser.add_argument("--coverage-runs", type=int, default=20_000, help="coverage-guided inputs (0: none)")
     args = parser.parse_args(argv)
-    logging.getLogger("mavboat").setLevel(logging.CRITICAL)  # the boat's thousands of refusals, unprinted
+    logging.getLogger("mavboat").setLevel(logging.CRITICAL + 1)  # the boat's thousands of refusals, unprinted
     scratch = Path("/dev/shm") if Path("/dev/shm").is_dir() else None  # fsync is free there
     failed = False
     with tempfile.TemporaryDirectory(dir=scratch) as state:

@@ -39,7 +39,7 @@ def test_one_input(data: bytes) -> None:
     """Feed one input's datagrams to the (long-lived) vehicle; raise on a crash or a broken invariant."""
     global _target
     if _target is None:
-        logging.getLogger("mavboat").setLevel(logging.CRITICAL)
+        logging.getLogger("mavboat").setLevel(logging.CRITICAL + 1)
         _target = FuzzTarget(Path(_SCRATCH))
     _target.feed(records_to_datagrams(data, _CLASSES), per_step=16)
     if _target.crashes or _target.violations:

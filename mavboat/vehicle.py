@@ -85,7 +85,8 @@ class Vehicle:
         state = self.state = VehicleState()
         self.status = StatusText(router)
         self.commands = CommandService(router, self.status.send)
-        self.signing = SigningService(router, config.state_dir, self.params, self.commands, self.status)
+        self.signing = SigningService(router, config.state_dir, self.params, self.commands, self.status,
+                                      lambda: state.armed)
         self.telemetry = Telemetry(router, self.commands)
         self.param_service = ParamService(router, self.params, self.status.warning)
         self.ftp = FtpNak(router)

@@ -4,7 +4,8 @@ SETUP_SIGNING sets the key (all zeros clears it) and stores it at once. While no
 it is taken only from a loopback link (a ground station on this machine, as MAVProxy's
 ``signing setup`` is used): over a radio, anyone could otherwise lock the owner out. Once a
 key is set, only a SETUP_SIGNING that the gate accepts (signed with the current key, or
-from an exempt loopback link) changes it. A key file that cannot be read locks the boat:
+from an exempt loopback link) changes it. None is taken while armed (as ArduPilot refuses
+it: a key changed under way can cut the ground station off). A key file that cannot be read locks the boat:
 every message but the harmless ones is refused until ``mavboat signing`` sets or clears it.
 ``MAV_CMD_DO_SEND_BANNER`` answers with the counters in a STATUSTEXT (and the log).
 """
@@ -14,6 +15,7 @@ from __future__ import annotations
 import logging
 import os
 from pathlib import Path
+from typing import Callable
 
 from mavboat.link.endpoint import Endpoint
 from mavboat.link.router import Router
@@ -38,8 +40,8 @@ class SigningService:
     """Owns the signing gate of the router, the stored key and the ground stations' requests about it."""
 
     def __init__(self, router: Router, state_dir: Path, params: ParamRegistry, commands: CommandService,
-                 status: StatusText) -> None:
-        self._router, self._state_dir, self._status = router, Path(state_dir), status
+                 status: StatusText, armed: Callable[[], bool]) -> None:
+        self._router, self._state_dir, self._status, self._armed = router, Path(state_dir), status, armed
         self.locked_reason: str | None = None
         try:
             stored = load_key(self._state_dir)
@@ -60,6 +62,9 @@ class SigningService:
 
     def _on_setup_signing(self, ep: Endpoint, msg: mavlink.MAVLink_message) -> None:
         if not self._router.is_for_us(msg):
+            return
+        if self._armed():
+            self._status.warning("SETUP_SIGNING refused: disarm first")
             return
         if not self.gate.enabled and not ep.is_loopback:
             self._status.warning("SETUP_SIGNING refused: only from this machine while no key is set")

@@ -1,8 +1,16 @@
-"""STATUSTEXT: what the boat tells the people watching it, mirrored to the process log."""
+"""STATUSTEXT: what the boat tells the people watching it, mirrored to the process log.
+
+Texts below CRITICAL are rate-limited (a burst of ``BURST``, then ``PER_SECOND``): every
+refused request is announced, and a ground station's flood of bad requests must not turn
+into a flood on every link and in the log. What is held back is counted and the count told
+with the next text that goes. CRITICAL and above always go.
+"""
 
 from __future__ import annotations
 
 import logging
+import time
+from typing import Callable
 
 from mavboat.link.router import Router
 from mavboat.mavlink import mavlink
@@ -10,6 +18,8 @@ from mavboat.mavlink import mavlink
 logger = logging.getLogger("mavboat.status")
 
 _CHUNK = 50
+BURST = 20
+PER_SECOND = 5.0
 _LOG_LEVEL = {
     mavlink.MAV_SEVERITY_EMERGENCY: logging.CRITICAL,
     mavlink.MAV_SEVERITY_ALERT: logging.CRITICAL,
@@ -25,12 +35,34 @@ _LOG_LEVEL = {
 class StatusText:
     """Sends STATUSTEXT to every link; texts over 50 characters go in numbered chunks (MAVLink 2)."""
 
-    def __init__(self, router: Router) -> None:
+    def __init__(self, router: Router, clock: Callable[[], float] = time.monotonic) -> None:
         self._router = router
         self._next_id = 1
+        self._clock = clock
+        self._tokens = float(BURST)
+        self._last_s = clock()
+        self.held_back = 0
+        """Texts not sent since the last one that was."""
+
+    def _may_send(self, severity: int) -> bool:
+        if severity <= mavlink.MAV_SEVERITY_CRITICAL:
+            return True
+        now = self._clock()
+        self._tokens = min(float(BURST), self._tokens + (now - self._last_s) * PER_SECOND)
+        self._last_s = now
+        if self._tokens < 1.0:
+            self.held_back += 1
+            return False
+        self._tokens -= 1.0
+        return True
 
     def send(self, severity: int, text: str) -> None:
-        """Announce ``text`` at ``severity`` (MAV_SEVERITY_*)."""
+        """Announce ``text`` at ``severity`` (MAV_SEVERITY_*), unless the rate limit holds it back."""
+        if not self._may_send(severity):
+            return
+        if self.held_back and severity > mavlink.MAV_SEVERITY_CRITICAL:
+            text = f"{text} ({self.held_back} more not shown)"
+            self.held_back = 0
         logger.log(_LOG_LEVEL.get(severity, logging.INFO), "%s", text)
         data = text.encode("utf-8", "replace")
         if len(data) <= _CHUNK:

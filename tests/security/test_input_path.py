@@ -55,7 +55,7 @@ def test_two_ground_stations_on_two_links_both_see_the_boat_each_answered_on_its
         assert len(results[0]) == len(rig.vehicle.params) and isinstance(results[1], list)
         for station in (first, second):
             assert station.latest["HEARTBEAT"].type == mavlink.MAV_TYPE_SURFACE_BOAT
-            assert "GLOBAL_POSITION_INT" in station.latest
+            assert {"SYS_STATUS", "ATTITUDE", "GPS_RAW_INT"} <= station.latest.keys()  # its telemetry too
         first.latest.clear()
         (mode,) = drive(rig.step, [first, second], [second.set_mode(ModeNumber.HOLD)], 10.0, rig.clock.now_s)
         assert mode == ModeNumber.HOLD
@@ -101,3 +101,23 @@ def test_the_link_failsafe_counts_only_the_configured_ground_station(tmp_path):
         assert failsafes.last_gcs_heartbeat_s is not None
     finally:
         rig.close()
+
+
+def test_a_flood_of_refused_requests_is_announced_at_a_bounded_rate_critical_ones_always(tmp_path):
+    from mavboat.services.statustext import BURST, StatusText
+
+    sent = []
+
+    class Router:
+        def broadcast(self, msg):
+            sent.append(msg.text)
+
+    now = [0.0]
+    status = StatusText(Router(), clock=lambda: now[0])
+    for index in range(100):
+        status.warning(f"refused {index}")
+    status.critical("battery critical")
+    assert len(sent) == BURST + 1 and sent[-1] == "battery critical"
+    now[0] += 1.0
+    status.warning("refused again")
+    assert sent[-1] == "refused again (80 more not shown)"

@@ -197,3 +197,9 @@ def test_send_banner_reports_the_counters_by_reason(signed_bench):
     text = signed_bench.receive("STATUSTEXT", condition=lambda m: "refused" in m.text)
     assert text is not None and "signing on" in text.text
     assert not signed_bench.vehicle.state.armed
+
+
+def test_setup_signing_is_refused_while_armed(bench, tmp_path):
+    bench.vehicle.state.armed = True  # as after an arm: the key must not change under way
+    bench.send(setup_signing(KEY))
+    assert load_key(tmp_path) is None and not bench.vehicle.signing.gate.enabled
