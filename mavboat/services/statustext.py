@@ -1,9 +1,9 @@
 """STATUSTEXT: what the boat tells the people watching it, mirrored to the process log.
 
-Texts below CRITICAL are rate-limited (a burst of ``BURST``, then ``PER_SECOND``): every
-refused request is announced, and a ground station's flood of bad requests must not turn
-into a flood on every link and in the log. What is held back is counted and the count told
-with the next text that goes. CRITICAL and above always go.
+WARNING and NOTICE texts, which refused requests are announced at, are rate-limited (a
+burst of ``BURST``, then ``PER_SECOND``): a ground station's flood of bad requests must not
+turn into a flood on every link and in the log. What is held back is counted and the count
+told with the next warning that goes. The others (failsafes, mission progress) always go.
 """
 
 from __future__ import annotations
@@ -20,6 +20,7 @@ logger = logging.getLogger("mavboat.status")
 _CHUNK = 50
 BURST = 20
 PER_SECOND = 5.0
+_LIMITED = frozenset({mavlink.MAV_SEVERITY_WARNING, mavlink.MAV_SEVERITY_NOTICE})
 _LOG_LEVEL = {
     mavlink.MAV_SEVERITY_EMERGENCY: logging.CRITICAL,
     mavlink.MAV_SEVERITY_ALERT: logging.CRITICAL,
@@ -45,7 +46,7 @@ class StatusText:
         """Texts not sent since the last one that was."""
 
     def _may_send(self, severity: int) -> bool:
-        if severity <= mavlink.MAV_SEVERITY_CRITICAL:
+        if severity not in _LIMITED:
             return True
         now = self._clock()
         self._tokens = min(float(BURST), self._tokens + (now - self._last_s) * PER_SECOND)
@@ -60,7 +61,7 @@ class StatusText:
         """Announce ``text`` at ``severity`` (MAV_SEVERITY_*), unless the rate limit holds it back."""
         if not self._may_send(severity):
             return
-        if self.held_back and severity > mavlink.MAV_SEVERITY_CRITICAL:
+        if self.held_back and severity in _LIMITED:
             text = f"{text} ({self.held_back} more not shown)"
             self.held_back = 0
         logger.log(_LOG_LEVEL.get(severity, logging.INFO), "%s", text)
