@@ -7,11 +7,13 @@ estimate, on the legs only (sailing towards a target, not holding):
 
 - ``xt est``: cross-track RMS / max against the planned leg, from the boat's estimate (how
   well it follows what it believes);
-- ``xt true``: the same from truth; ``floor``: the RMS of the estimate's own cross-track
+- ``xt true``: the same from truth; ``steady``: both RMS again from 10 s after each leg
+  began (the turn onto the leg over, the line held); ``floor``: the RMS of the estimate's own cross-track
   error (estimate minus truth), the GPS error floor of that run;
 - ``hdg``: RMS of desired minus estimated heading; ``spd``: RMS speed-over-ground error (truth)
-  in % of the leg's set speed, from the moment the boat first makes 95 % of it (so the
-  overshoot out of a hold counts, the acceleration from rest does not), wherever the
+  in % of the leg's set speed, from the moment the boat first comes within 5 % of it (so
+  the overshoot out of a hold counts, the acceleration from rest and the coasting down to a
+  lower speed, which a forward-only boat cannot hurry, do not), wherever the
   navigator asks for the set speed (the planned slow-downs in turns and before holds left out);
 - ``miss``: the largest closest true approach to a waypoint; ``order``: every waypoint
   reached in the mission's order; ``in R``: share of a LOITER inside 1.5 m of the spot
@@ -48,8 +50,11 @@ HOME = GeoPoint(43.936445, 11.465400)
 VICCHIO = ROOT / "mission" / "examples" / "lake_vicchio.waypoints"
 STATION_RADIUS_M = 1.5
 """The anglers' trolling-motor figure: a spot held within about 1.5 m."""
-SPEED_REACHED_SHARE = 0.95
-"""The speed error of a leg counts once the boat has first made this share of its set speed."""
+SPEED_REACHED_SHARE = 0.05
+"""The speed error of a leg counts once the boat has first come within this share of its set
+speed (from below out of a hold, from above when coasting down to a lower one)."""
+STEADY_AFTER_S = 10.0
+"""``steady``: cross-track from this long after a leg began (the turn onto it is over)."""
 SAMPLE_STEPS = 10
 """Record every tenth 10 ms physics step (10 Hz)."""
 NAVIGATORS = (("mavboat", 0), ("thesis", 1))
@@ -99,17 +104,17 @@ CURRENT_ABEAM = {"current": {"speed_m_s": 0.3, "toward_deg": 0.0}}
 CURRENT_DIAMOND = {"current": {"speed_m_s": 0.3, "toward_deg": 70.0}}
 RTK = {"gps": {"fix_type": 6}}
 CASES = (
-    Case("diamond calm", {}, VICCHIO.read_text(), 900.0),
-    Case("diamond current", CURRENT_DIAMOND, VICCHIO.read_text(), 900.0),
+    Case("diamond calm", {}, VICCHIO.read_text(), 700.0),
+    Case("diamond current", CURRENT_DIAMOND, VICCHIO.read_text(), 700.0),
     Case("150 m leg, beam current", CURRENT_ABEAM,
          _wpl([(WAYPOINT, 0, 2, 0.0, 150.0), (WAYPOINT, 0, 2, 0.0, 0.0)]), 600.0),
     Case("diamond wind gusts", {"wind": {"speed_m_s": 5.0, "from_deg": 315.0, "gust_m_s": 2.0}},
-         VICCHIO.read_text(), 900.0),
+         VICCHIO.read_text(), 700.0),
     Case("diamond waves", {"waves": {"height_m": 0.08, "period_s": 1.3, "from_deg": 315.0}},
-         VICCHIO.read_text(), 900.0),
+         VICCHIO.read_text(), 700.0),
     Case("2 m square x3", {}, _square(2.0, 3), 300.0, {"WP_SPEED": 0.8}),
     Case("speed steps 3-8 km/h", {}, _speed_steps(), 500.0),
-    Case("diamond RTK", RTK, VICCHIO.read_text(), 900.0),
+    Case("diamond RTK", RTK, VICCHIO.read_text(), 700.0),
     Case("150 m leg, current, RTK", {**CURRENT_ABEAM, **RTK},
          _wpl([(WAYPOINT, 0, 2, 0.0, 150.0), (WAYPOINT, 0, 2, 0.0, 0.0)]), 600.0),
     Case("LOITER 10 min, current", CURRENT_ABEAM, None, 600.0),
@@ -122,13 +127,14 @@ class Samples:
     """What one run recorded at 10 Hz."""
 
     legs: dict[tuple, list] = field(default_factory=dict)
-    """(seq, origin, target) -> rows of (est lat, est lon, true lat, true lon)."""
+    """(seq, origin, target) -> rows of (est lat, est lon, true lat, true lon, seconds into the leg)."""
     heading_errors: list[float] = field(default_factory=list)
     speed_errors: list[float] = field(default_factory=list)
     sailing_leg: object = None
     """The leg being sailed at the last sample (a new one each time a leg begins)."""
     up_to_speed: bool = False
     """Whether the boat has made its set speed on that leg (the speed error counts from then)."""
+    leg_started_s: float = 0.0
     rudder: list[float] = field(default_factory=list)
     closest: dict[int, float] = field(default_factory=dict)
     reached: list[int] = field(default_factory=list)
@@ -144,6 +150,8 @@ class Result:
     xt_est_max: float
     xt_true_rms: float
     xt_true_max: float
+    xt_est_steady_rms: float
+    xt_true_steady_rms: float
     floor_rms: float
     heading_rms_deg: float
     speed_rms_pct: float
@@ -188,13 +196,13 @@ def _record(loop: ClosedLoop, samples: Samples, spot: tuple[GeoPoint, GeoPoint] 
         guidance = vehicle.helm.guidance
         if out.phase not in (Phase.SAILING, Phase.RETURNING) or guidance is None:
             return
-        samples.legs.setdefault((leg.seq, leg.origin, leg.target), []).append(
-            (nav.lat_deg, nav.lon_deg, truth.lat_deg, truth.lon_deg))
         samples.heading_errors.append(math.remainder(guidance.heading_rad - nav.yaw_rad, math.tau))
         true_speed = math.hypot(truth.vel_ned_m_s[0], truth.vel_ned_m_s[1])
         if samples.sailing_leg != leg:
-            samples.sailing_leg, samples.up_to_speed = leg, False
-        samples.up_to_speed |= true_speed >= SPEED_REACHED_SHARE * leg.speed_m_s
+            samples.sailing_leg, samples.up_to_speed, samples.leg_started_s = leg, False, l.sim.time_s
+        samples.up_to_speed |= abs(true_speed - leg.speed_m_s) <= SPEED_REACHED_SHARE * leg.speed_m_s
+        samples.legs.setdefault((leg.seq, leg.origin, leg.target), []).append(
+            (nav.lat_deg, nav.lon_deg, truth.lat_deg, truth.lon_deg, l.sim.time_s - samples.leg_started_s))
         if samples.up_to_speed and abs(guidance.speed_m_s - leg.speed_m_s) < 1e-6:
             samples.speed_errors.append((true_speed - leg.speed_m_s) / leg.speed_m_s)
 
@@ -256,13 +264,15 @@ def _expected_order(text: str) -> list[int]:
 
 
 def _figures(samples: Samples, charge_mah: float, finished: bool, order: list[int] | None) -> Result:
-    est_xt, true_xt = [], []
+    est_xt, true_xt, into_leg = [], [], []
     for (_, origin, target), rows in samples.legs.items():
         data = np.array(rows)
         est_xt.append(cross_track_m(data[:, 0], data[:, 1], origin, target))
         true_xt.append(cross_track_m(data[:, 2], data[:, 3], origin, target))
+        into_leg.append(data[:, 4])
     est = np.concatenate(est_xt) if est_xt else np.array([math.nan])
     true = np.concatenate(true_xt) if true_xt else np.array([math.nan])
+    steady = np.concatenate(into_leg) >= STEADY_AFTER_S if into_leg else np.array([False])
     rudder = np.array(samples.rudder)
     activity = float(np.mean(np.abs(np.diff(rudder)))) * 10.0 if len(rudder) > 1 else math.nan
     station = np.array(samples.station) if samples.station else np.full((1, 2), math.nan)
@@ -272,6 +282,8 @@ def _figures(samples: Samples, charge_mah: float, finished: bool, order: list[in
         in_order = reached[:len(order)] == order
     return Result(
         xt_est_rms=rms(est), xt_est_max=max_abs(est), xt_true_rms=rms(true), xt_true_max=max_abs(true),
+        xt_est_steady_rms=rms(est[steady]) if steady.any() else math.nan,
+        xt_true_steady_rms=rms(true[steady]) if steady.any() else math.nan,
         floor_rms=rms(est - true), heading_rms_deg=math.degrees(rms(np.array(samples.heading_errors or [math.nan]))),
         speed_rms_pct=100.0 * rms(np.array(samples.speed_errors or [math.nan])),
         miss_max_m=max(samples.closest.values()) if samples.closest else math.nan, in_order=in_order,
@@ -297,7 +309,7 @@ def mean_result(results: list[Result]) -> Result:
                   finished=all(r.finished for r in results))
 
 
-HEADER = (f"{'case':<28} {'nav':<8} {'xt est rms/max':>15} {'xt true rms/max':>16} {'floor':>6} {'hdg':>6} "
+HEADER = (f"{'case':<28} {'nav':<8} {'xt est rms/max':>15} {'xt true rms/max':>16} {'steady e/t':>11} {'floor':>6} {'hdg':>6} "
           f"{'spd%':>6} {'miss':>6} {'order':>5} {'in R est/true':>14} {'rud':>5} {'mAh':>6}")
 
 
@@ -311,7 +323,8 @@ def row(case: str, label: str, r: Result) -> str:
     inside = "-" if not math.isfinite(r.inside_est) else f"{100 * r.inside_est:.0f}%/{100 * r.inside_true:.0f}%"
     done = "" if r.finished else " (not finished)"
     return (f"{case:<28} {label:<8} {_cell(r.xt_est_rms):>7}/{_cell(r.xt_est_max, 1):<7} "
-            f"{_cell(r.xt_true_rms):>8}/{_cell(r.xt_true_max, 1):<7} {_cell(r.floor_rms):>6} "
+            f"{_cell(r.xt_true_rms):>8}/{_cell(r.xt_true_max, 1):<7} "
+            f"{_cell(r.xt_est_steady_rms):>5}/{_cell(r.xt_true_steady_rms):<5} {_cell(r.floor_rms):>6} "
             f"{_cell(r.heading_rms_deg, 1):>6} {_cell(r.speed_rms_pct, 1):>6} {_cell(r.miss_max_m):>6} {order:>5} "
             f"{inside:>14} {_cell(r.rudder_activity):>5} {_cell(r.charge_mah, 0):>6}{done}")
 

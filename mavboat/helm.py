@@ -8,10 +8,11 @@ leg being followed is kept for NAV_CONTROLLER_OUTPUT and the state log.
 from __future__ import annotations
 
 import math
+from mission.geodesy import GeoPoint
 from mission.legs import Leg
 from mavboat.algorithms import Algorithms
 from mavboat.control.pid import PidTerms
-from mavboat.navigation.base import Guidance, Navigator
+from mavboat.navigation.base import Guidance, Navigator, TurnPlanner
 from mavboat.navigation.station import DRIFT
 from mavboat.state import ActuatorCommand, Setpoint
 from mavboat.vehicle_state import VehicleState
@@ -56,9 +57,16 @@ class Helm:
         """True when a hold at a waypoint keeps station; False when the motor stops (the thesis)."""
         return self._algorithms.guidance_control.keeps_station_at_holds
 
-    def guide(self, leg: Leg) -> Guidance:
-        """One guidance step along ``leg`` from the current estimate (kept for telemetry)."""
-        self.guidance = self.navigator.guide(leg, self._state.nav, self.control_dt_s)
+    def guide(self, leg: Leg, upcoming: GeoPoint | None = None) -> Guidance:
+        """One guidance step along ``leg`` from the current estimate (kept for telemetry).
+
+        ``upcoming``, the target after this leg's, lets a navigator that plans turns begin its
+        turn before the waypoint.
+        """
+        navigator = self.navigator
+        if isinstance(navigator, TurnPlanner):
+            navigator.plan_turn(upcoming)
+        self.guidance = navigator.guide(leg, self._state.nav, self.control_dt_s)
         return self.guidance
 
     def set_servo(self, channel: int, pwm_us: int) -> None:

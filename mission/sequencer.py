@@ -320,6 +320,37 @@ class Sequencer:
         if self._state == MissionState.COMPLETE:
             self._state = MissionState.PAUSED
 
+    def upcoming_target(self) -> GeoPoint | None:
+        """Where the NAV item after the current one leads, or None (no more, or unknown).
+
+        The walk the sequencer will take once the current item is done, DO_JUMPs followed as
+        their counters stand now, without changing anything: the navigator plans its turn at
+        a waypoint with it (ArduPilot's ``get_next_nav_cmd``).
+        """
+        if self._nav is None:
+            return None
+        items = self._mission.items
+        taken: dict[int, int] = {}
+        seq = self._nav.item.seq + 1
+        for _ in range(2 * len(items)):
+            if seq >= len(items):
+                return None
+            item = items[seq]
+            kind = command_kind(MissionType.MISSION, item.command)
+            if kind == CommandKind.JUMP:
+                times = self._jump_counts.get(item.seq, 0) + taken.get(item.seq, 0)
+                repeat = int(item.param2)
+                if repeat == -1 or times < repeat:
+                    taken[item.seq] = taken.get(item.seq, 0) + 1
+                    seq = int(item.param1)
+                else:
+                    seq += 1
+            elif kind == CommandKind.NAV:
+                return self._home if item.command == cmd.NAV_RETURN_TO_LAUNCH else item.position
+            else:
+                seq += 1
+        return None
+
     def status(self) -> SequencerOutput:
         """The current output without advancing anything and with no events."""
         return self._output(())

@@ -11,8 +11,10 @@ Default (NAV_TYPE 0), as ArduPilot's speed controller with what a slow boat need
 - a demand of zero or less stops the motor, the integral kept for the next demand;
 - PI on the speed over ground along the bow (negative when the boat is pushed backwards,
   as it is when station keeping in a current), low-passed with SPEED_FILT; the integral
-  grows only within SPEED_I_ERR of the set point and while the throttle is not saturated
-  in that direction, up to SPEED_IMAX: enough for a current from ahead or a battery at 20 %.
+  grows only once the ramp has reached the demand, within SPEED_I_ERR of it and while the
+  throttle is not saturated in that direction, up to SPEED_IMAX: enough for a current from
+  ahead or a battery at 20 %. (Integrating the boat's lag behind the ramp overshot every
+  speed step by 10 %.)
 
 Seed (NAV_TYPE 1): the thesis' speed PID on GPS speed in km/h with output in servo units
 0..90 above the ESC's neutral, every 50 ms, integral clamped to +-SEED_SPD_IMAX; with
@@ -122,7 +124,8 @@ class SpeedController:
         self._setpoint_m_s = ramp_towards(self._setpoint_m_s, desired_m_s, float(p["SPEED_ACCEL"]), dt_s)
         setpoint = self._setpoint_m_s
         error = setpoint - speed
-        self._pid.gains = self._gains(integrate=abs(error) <= float(p["SPEED_I_ERR"]))
+        ramping = abs(setpoint - desired_m_s) > 1e-9
+        self._pid.gains = self._gains(integrate=not ramping and abs(error) <= float(p["SPEED_I_ERR"]))
         feed_forward = map_throttle(setpoint, float(p["CRUISE_SPEED"]), p["CRUISE_THROTTLE"] / 100.0,
                                     p["SPEED_THR_MIN"] / 100.0)
         terms = self._pid.update(error, speed, dt_s, feed_forward, setpoint=setpoint)

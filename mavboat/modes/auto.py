@@ -1,9 +1,13 @@
-"""AUTO: sail the mission (A-B-C-D with holds, DO_JUMP cycles, then home)."""
+"""AUTO: sail the mission (A-B-C-D with holds, DO_JUMP cycles, then home).
+
+The navigator is told the target after the current one, to begin its turn before a waypoint
+it passes through; a hold at a waypoint is kept with the bow turned towards the next leg.
+"""
 
 from __future__ import annotations
 
 from mission.errors import MissionError
-from mission.geodesy import GeoPoint
+from mission.geodesy import GeoPoint, bearing_rad
 from mission.sequencer import Phase
 from mavboat.modes.base import Mode, ModeContext, ModeNumber
 from mavboat.navigation.station import DRIFT, StationKeeper
@@ -49,12 +53,15 @@ class AutoMode(Mode):
         leg = out.leg
         if leg is None or self.ctx.state.mode is not self:
             return DRIFT
+        upcoming = self.ctx.missions.sequencer.upcoming_target()
         if out.phase in (Phase.HOLDING, Phase.LOITERING):
             if out.current_seq != self._holding_seq:
                 self._holding_seq = out.current_seq
                 self.station.reset()
+                if upcoming is not None and out.phase == Phase.HOLDING:
+                    self.station.prefer_heading(bearing_rad(leg.target, upcoming))  # face the next leg
             if not self.ctx.helm.keeps_station_at_holds:
                 return DRIFT  # the seed stopped the motor and centred the rudder while waiting
             return self.station.setpoint(leg.target.lat_deg, leg.target.lon_deg, nav, self.ctx.params)
-        guidance = self.ctx.helm.guide(leg)
+        guidance = self.ctx.helm.guide(leg, upcoming)
         return Setpoint(heading_rad=guidance.heading_rad, speed_m_s=guidance.speed_m_s)

@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Protocol
+from typing import Protocol, runtime_checkable
 
 from mission.geodesy import GeoPoint
 from mission.legs import Leg
@@ -34,4 +34,13 @@ class Navigator(Protocol):
 
     def guide(self, leg: Leg, nav: NavState, dt_s: float) -> Guidance:
         """Desired heading (true, rad) and speed (m/s) to follow ``leg`` from ``nav``."""
+        ...
+
+
+@runtime_checkable
+class TurnPlanner(Protocol):
+    """A navigator that plans its turn at a waypoint for the leg after it (the thesis' does not)."""
+
+    def plan_turn(self, upcoming: GeoPoint | None) -> None:
+        """The target after the current leg's, or None when there is none or it is unknown."""
         ...

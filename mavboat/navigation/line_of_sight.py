@@ -22,6 +22,13 @@ line in a current on a small, slow boat:
   NAV_XTE_TC, so the 0.3 m white noise of a standalone GPS does not reach the rudder as a
   6 deg heading jitter.
 
+Turns at a waypoint passed without a hold are planned when the mode gives the next target
+(``plan_turn``): R tan(theta / 2) before the waypoint (R = NAV_TURN_RADIUS, theta the change of
+path angle, planned as at most 120 deg; at most half of either leg) the boat is steered onto
+the next leg's line already, so that it rounds the corner on a circle of about R instead of
+overshooting the next leg by its turning circle, and the waypoint counts as reached there
+(as well as within its radius or past its finish line).
+
 Speed is the leg's, ramped down over NAV_SLOW_DIST before a point with a hold, and reduced
 while the heading is far from the one asked for (a sharp turn out of a hold): at 90 deg of
 error the boat turns at NAV_TURN_SPEED of the leg speed. That is off (1) by default: this
@@ -57,6 +64,8 @@ PARAMS = (
               "Time constant of the crab-angle filter; 0 = no crab compensation"),
     ParamSpec("NAV_XTE_TC", ParamType.REAL32, 3.0, 0.0, 10.0, "s",
               "Time constant pulling the cross-track observer to the position; 0 = raw position"),
+    ParamSpec("NAV_TURN_RADIUS", ParamType.REAL32, 1.5, 0.0, 50.0, "m",
+              "Turn radius planned at a waypoint passed without a hold (0 = turn at the waypoint)"),
     ParamSpec("NAV_SLOW_DIST", ParamType.REAL32, 4.0, 0.0, 50.0, "m",
               "Distance before a stopping point where speed starts to drop"),
     ParamSpec("NAV_TURN_SPEED", ParamType.REAL32, 1.0, 0.1, 1.0, "",
@@ -69,6 +78,8 @@ CRAB_MIN_SPEED_SHARE = 0.6
 """The crab angle is learnt only at this share of the leg speed or more (COG is noise when slow)."""
 INTEGRATE_HEADING_RAD = math.radians(20.0)
 """... and only with the bow within this angle of the crab-corrected path (not in a turn)."""
+PLANNED_TURN_MAX_RAD = math.radians(120.0)
+"""Sharper turns are planned as this one: beyond it the turn cannot keep to both lines."""
 STOP_SPEED_SHARE = 0.3
 """Speed at the point, as a share of the leg speed, when it has a hold."""
 
@@ -88,6 +99,12 @@ def ilos_integral_rate(cross_track_m: float, integral_m: float, kappa: float, lo
     """d(y_int)/dt = Delta y / (Delta^2 + (y + kappa y_int)^2)."""
     shifted = cross_track_m + kappa * integral_m
     return lookahead * cross_track_m / (lookahead**2 + shifted**2)
+
+
+def turn_start_distance_m(path_rad: float, next_path_rad: float, radius_m: float) -> float:
+    """How far before the waypoint a turn of ``radius_m`` onto the next path begins: R tan(theta / 2)."""
+    turn = min(abs(wrap_pi(next_path_rad - path_rad)), PLANNED_TURN_MAX_RAD)
+    return radius_m * math.tan(turn / 2.0)
 
 
 def first_order_gain(dt_s: float, time_constant_s: float) -> float:
@@ -110,6 +127,7 @@ class LineOfSightNavigator:
         self._path_rad = 0.0
         self._integral_m = 0.0
         self._smoother = PositionSmoother()
+        self._upcoming: GeoPoint | None = None
         self.crab_rad = 0.0
         """The learnt crab angle (course over ground minus heading), kept from leg to leg."""
 
@@ -119,7 +137,20 @@ class LineOfSightNavigator:
         self.crab_rad = 0.0
 
     def reached(self, leg: Leg, position: GeoPoint) -> bool:
-        return reached_radius_or_line(leg, position)
+        """Within the radius, past the finish line, or where the planned turn onto the next leg begins."""
+        if reached_radius_or_line(leg, position):
+            return True
+        frame = LocalFrame(leg.origin.lat_deg, leg.origin.lon_deg)
+        target_n, target_e = frame.to_ne(leg.target.lat_deg, leg.target.lon_deg)
+        turn_start = self._turn_start_m(leg, frame, target_n, target_e)
+        if turn_start is None:
+            return False
+        north_m, east_m = frame.to_ne(position.lat_deg, position.lon_deg)
+        path = math.atan2(target_e, target_n)
+        return (target_n - north_m) * math.cos(path) + (target_e - east_m) * math.sin(path) <= turn_start
+
+    def plan_turn(self, upcoming: GeoPoint | None) -> None:
+        self._upcoming = upcoming
 
     def guide(self, leg: Leg, nav: NavState, dt_s: float) -> Guidance:
         key = (leg.seq, leg.origin, leg.target)
@@ -142,6 +173,13 @@ class LineOfSightNavigator:
             self._integral_m += dt_s * ilos_integral_rate(cross_track, self._integral_m, kappa, lookahead)
         self._integral_m = max(-limit, min(limit, self._integral_m))
         course = ilos_course_rad(self._path_rad, cross_track, self._integral_m, kappa, lookahead)
+        turn_start = self._turn_start_m(leg, self._frame, target_n, target_e)
+        if turn_start is not None:
+            along_to_go = (target_n - north_m) * math.cos(self._path_rad) + (target_e - east_m) * math.sin(self._path_rad)
+            if along_to_go <= turn_start:
+                next_path = self._next_path_rad(self._frame, target_n, target_e)
+                next_cross = -(north_m - target_n) * math.sin(next_path) + (east_m - target_e) * math.cos(next_path)
+                course = ilos_course_rad(next_path, next_cross, 0.0, 0.0, lookahead)
         heading = wrap_pi(course - self.crab_rad)
         speed = self._speed(leg, distance_m, wrap_pi(heading - nav.yaw_rad))
         return Guidance(heading, speed, distance_m, cross_track, bearing)
@@ -153,6 +191,26 @@ class LineOfSightNavigator:
         self._frame = LocalFrame(leg.origin.lat_deg, leg.origin.lon_deg)
         target_n, target_e = self._frame.to_ne(leg.target.lat_deg, leg.target.lon_deg)
         self._path_rad = math.atan2(target_e, target_n)
+
+    def _next_path_rad(self, frame: LocalFrame, target_n: float, target_e: float) -> float:
+        """Path angle of the leg from the target to the upcoming point, in ``frame``."""
+        next_n, next_e = frame.to_ne(self._upcoming.lat_deg, self._upcoming.lon_deg)
+        return math.atan2(next_e - target_e, next_n - target_n)
+
+    def _turn_start_m(self, leg: Leg, frame: LocalFrame, target_n: float, target_e: float) -> float | None:
+        """Distance before the target where the planned turn begins, or None when none is planned
+        (a hold there, no next point, no radius): R tan(theta / 2), at most half of either leg."""
+        radius = float(self._params["NAV_TURN_RADIUS"])
+        if self._upcoming is None or leg.hold_time_s > 0 or radius <= 0:
+            return None
+        next_n, next_e = frame.to_ne(self._upcoming.lat_deg, self._upcoming.lon_deg)
+        next_length = math.hypot(next_n - target_n, next_e - target_e)
+        length = math.hypot(target_n, target_e)
+        if next_length < 1e-6 or length < 1e-6:
+            return None
+        path = math.atan2(target_e, target_n)
+        start = turn_start_distance_m(path, self._next_path_rad(frame, target_n, target_e), radius)
+        return min(start, 0.5 * length, 0.5 * next_length)
 
     def _learn_crab(self, leg: Leg, nav: NavState, dt_s: float) -> None:
         """Low-pass the measured crab angle while the boat makes way on a steady course."""

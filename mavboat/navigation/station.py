@@ -81,11 +81,18 @@ class StationKeeper:
         self._last_time_s: float | None = None
         self._smoother.reset()
 
+    def prefer_heading(self, heading_rad: float) -> None:
+        """Hold with the bow towards ``heading_rad`` (the next leg's), until holding teaches otherwise."""
+        if not self.returning:
+            self.hold_heading_rad = heading_rad
+
     def setpoint(self, target_lat_deg: float, target_lon_deg: float, nav: NavState, params: ParamRegistry) -> Setpoint:
         """Set point that keeps the boat at the target."""
         if self._target != (target_lat_deg, target_lon_deg):
+            preferred = self.hold_heading_rad if self._target is None else None
             self.reset()
             self._target = (target_lat_deg, target_lon_deg)
+            self.hold_heading_rad = preferred
         dt_s = 0.0 if self._last_time_s is None else min(MAX_STEP_S, max(0.0, nav.time_s - self._last_time_s))
         self._last_time_s = nav.time_s
         frame = LocalFrame(target_lat_deg, target_lon_deg)
@@ -124,6 +131,8 @@ class StationKeeper:
         off_bow = abs(wrap_pi(math.atan2(to_spot_e, to_spot_n) - nav.yaw_rad))
         if distance > radius and off_bow > AHEAD_HALF_ANGLE_RAD:
             return True
+        if abs(wrap_pi(nav.yaw_rad - self.hold_heading_rad)) > AHEAD_HALF_ANGLE_RAD:
+            return False  # still turning to the hold heading: "ahead" is not the bow's yet
         ahead, _ = spot_in_hold_frame(to_spot_n, to_spot_e, self.hold_heading_rad)
         along_bow = nav.vel_ned_m_s[0] * math.cos(nav.yaw_rad) + nav.vel_ned_m_s[1] * math.sin(nav.yaw_rad)
         if ahead < -CARRIED_OFF_SHARE * radius and along_bow > CARRIED_OFF_M_S:

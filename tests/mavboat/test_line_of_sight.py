@@ -238,3 +238,69 @@ def test_south_of_the_equator_a_north_east_leg_is_steered_as_in_the_north():
     guidance = navigator().guide(leg, boat_at(leg, 40.0 - offset, 40.0 + offset), 0.0)
     assert guidance.cross_track_m == pytest.approx(3.0, abs=1e-6)
     assert guidance.heading_rad == pytest.approx(0.0, abs=1e-6)
+
+
+def moving_boat(leg: Leg, north_m: float, east_m: float, yaw_rad: float, course_rad: float, speed_m_s: float,
+                yaw_rate_rad_s: float = 0.0) -> NavState:
+    """The boat heading ``yaw_rad`` while making ``speed_m_s`` over ground along ``course_rad``."""
+    point = LocalFrame(leg.origin.lat_deg, leg.origin.lon_deg).to_latlon(north_m, east_m)
+    velocity = (speed_m_s * math.cos(course_rad), speed_m_s * math.sin(course_rad), 0.0)
+    return NavState(0.0, point.lat_deg, point.lon_deg, 0.0, velocity, 0.0, 0.0, yaw_rad,
+                    (0.0, 0.0, yaw_rate_rad_s), True, True)
+
+
+def test_a_measured_crab_angle_turns_the_bow_up_current_by_as_much():
+    """On the line of a northbound leg, bow north but the ground track 10 deg to starboard (a
+    current from port): after 60 s of 0.1 s steps the crab filter (4 s) has learnt 10 deg and
+    the bow is asked 10 deg to port of the path."""
+    leg = leg_from(LAKE, 100.0, 0.0)
+    nav = navigator(NAV_XTE_TC=0.0)
+    crab = math.radians(10.0)
+    for _ in range(600):
+        guidance = nav.guide(leg, moving_boat(leg, 10.0, 0.0, 0.0, crab, SPEED_M_S), 0.1)
+    assert nav.crab_rad == pytest.approx(crab, rel=1e-3)
+    assert guidance.heading_rad == pytest.approx(-crab, abs=1e-3)
+
+
+def test_the_crab_angle_is_not_learnt_slow_turning_or_beyond_35_degrees():
+    leg = leg_from(LAKE, 100.0, 0.0)
+    cases = [moving_boat(leg, 10.0, 0.0, 0.0, math.radians(10.0), 0.5 * SPEED_M_S),  # slow: COG is noise
+             moving_boat(leg, 10.0, 0.0, 0.0, math.radians(10.0), SPEED_M_S, yaw_rate_rad_s=0.5),  # turning
+             moving_boat(leg, 10.0, 0.0, 0.0, math.radians(50.0), SPEED_M_S)]  # a turn, not a current
+    for boat in cases:
+        nav = navigator()
+        for _ in range(50):
+            nav.guide(leg, boat, 0.1)
+        assert nav.crab_rad == 0.0
+
+
+def test_the_look_ahead_grows_with_the_leg_speed():
+    """At 3 m/s Delta = 2 s * 3 m/s = 6 m: 1 m off the line, psi_d = -atan(1 / 6)."""
+    leg = leg_from(LAKE, 100.0, 0.0, speed_m_s=3.0)
+    assert navigator().guide(leg, boat_at(leg, 10.0, 1.0), 0.0).heading_rad == pytest.approx(
+        -math.atan(1.0 / 6.0), abs=1e-9)
+
+
+def test_a_turn_at_a_waypoint_without_a_hold_begins_r_tan_half_the_turn_before_it():
+    """Northbound 100 m leg, then east: a 90 deg turn with NAV_TURN_RADIUS 1.5 m begins 1.5 m
+    before the waypoint: there the waypoint counts as reached and the boat is steered onto the
+    eastbound line (1.5 m north of the boat: psi_d = 90 + atan(1.5 / 3) deg)."""
+    leg = leg_from(LAKE, 100.0, 0.0, radius_m=0.5)
+    upcoming = position_of(leg, 100.0, 50.0)
+    nav = navigator(NAV_XTE_TC=0.0)
+    nav.plan_turn(upcoming)
+    assert not nav.reached(leg, position_of(leg, 98.4, 0.0))
+    assert nav.reached(leg, position_of(leg, 98.6, 0.0))
+    before = nav.guide(leg, boat_at(leg, 98.0, 0.0), 0.1)
+    assert before.heading_rad == pytest.approx(0.0, abs=1e-6)
+    turning = nav.guide(leg, boat_at(leg, 98.6, 0.0), 0.1)
+    assert turning.heading_rad == pytest.approx(math.pi / 2 - math.atan(1.4 / 3.0), abs=1e-4)
+
+
+def test_no_turn_is_planned_before_a_hold_or_without_a_next_point():
+    leg = leg_from(LAKE, 100.0, 0.0, hold_time_s=5.0, radius_m=0.5)
+    nav = navigator()
+    nav.plan_turn(position_of(leg, 100.0, 50.0))
+    assert not nav.reached(leg, position_of(leg, 99.0, 0.0))
+    nav.plan_turn(None)
+    assert not nav.reached(leg_from(LAKE, 100.0, 0.0, radius_m=0.5), position_of(leg, 99.0, 0.0))

@@ -81,14 +81,16 @@ def test_out_of_a_hold_the_set_point_ramps_at_speed_accel_from_the_speed_the_boa
     assert last.terms.setpoint == pytest.approx(1.39)
 
 
-def test_the_integral_grows_only_near_the_set_point():
-    """Boat at 1.0, asked 1.39 (held): the ramp starts at 1.0; once the error passes
-    SPEED_I_ERR = 0.3 m/s the integral stops growing."""
-    c = SpeedController(declared_params())
-    outs = [drive(c, 1.39, 1.0, 0.1) for _ in range(20)]
-    frozen = [o.terms.i for o in outs if o.terms.error > 0.3]
-    assert frozen and all(i == pytest.approx(frozen[0]) for i in frozen)
-    assert 0.0 < frozen[0]
+def test_the_integral_grows_only_once_the_ramp_is_done_and_near_the_set_point():
+    """Boat held at 1.0, asked 1.39: no integral while the set point ramps (8 steps of 0.05),
+    none after either (0.39 m/s off, beyond SPEED_I_ERR = 0.3). Held at 1.2: the ramp is done
+    after 4 steps, then I grows by 0.3 * 0.19 * 0.1 a step."""
+    far = SpeedController(declared_params())
+    assert all(drive(far, 1.39, 1.0, 0.1).terms.i == 0.0 for _ in range(20))
+    near = SpeedController(declared_params())
+    outs = [drive(near, 1.39, 1.2, 0.1) for _ in range(6)]
+    assert [o.terms.i for o in outs[:3]] == [0.0, 0.0, 0.0]
+    assert outs[-1].terms.i - outs[-2].terms.i == pytest.approx(0.3 * 0.19 * 0.1)
 
 
 def test_a_held_speed_deficit_integrates_up_to_speed_imax():

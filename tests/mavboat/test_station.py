@@ -4,6 +4,8 @@ can move the boat between steps."""
 
 import math
 
+import pytest
+
 from mission.geodesy import LocalFrame
 from mavboat.navigation.station import StationKeeper
 from mavboat.parameters import declared_params
@@ -86,3 +88,13 @@ def test_a_new_target_starts_afresh():
     other = LocalFrame(*TARGET).to_latlon(3.0, 0.0)
     keeper.setpoint(other.lat_deg, other.lon_deg, nav_at(3.0, 0.0, yaw_rad=math.pi), p)
     assert not keeper.returning and keeper.hold_heading_rad == math.pi
+
+
+def test_a_hold_at_a_waypoint_can_start_with_the_bow_towards_the_next_leg():
+    """AUTO asks for the next leg's bearing at the start of a hold: the hold heading is it, and
+    the spot 0.2 m south of the boat is to starboard of an eastward bow: psi_d = 90 + atan(0.2 / 3)."""
+    keeper, p = StationKeeper(), params()
+    keeper.prefer_heading(math.pi / 2)
+    out = keeper.setpoint(*TARGET, nav_at(0.2, 0.0, yaw_rad=0.0), p)
+    assert keeper.hold_heading_rad == math.pi / 2 and not keeper.returning
+    assert out.heading_rad == pytest.approx(math.pi / 2 + math.atan(0.2 / 3.0), abs=1e-9)

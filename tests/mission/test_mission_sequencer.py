@@ -532,3 +532,23 @@ def test_a_simulated_boat_sails_the_seed_mission_with_either_arrival_test(check:
     assert reached == [1, 2, 3, 4] * 5 + [6]
     frame = LocalFrame(HOME.lat_deg, HOME.lon_deg)
     assert math.hypot(*frame.to_ne(position.lat_deg, position.lon_deg)) < 2.5
+
+
+def test_the_upcoming_target_is_the_next_legs_through_every_jump_and_home_at_the_end() -> None:
+    """On every leg of the seed mission the upcoming target is the target of the leg that follows:
+    A after D while the jump is still taken, home after the last D, none on the way home."""
+    sequencer = started(lake_vicchio_mission())
+    legs: list[tuple[GeoPoint, GeoPoint | None]] = []
+    last_seq = None
+    now_s = 0.0
+    while sequencer.mission_state == MissionState.ACTIVE:
+        output = sequencer.update(now_s, OFFSHORE, Always())
+        if output.leg is not None and output.current_seq != last_seq:
+            last_seq = output.current_seq
+            legs.append((output.leg.target, sequencer.upcoming_target()))
+        now_s += 0.5
+    targets = [target for target, _ in legs]
+    assert targets[:5] == [A, B, C, D, A] and targets[-2:] == [D, HOME]
+    for (_, upcoming), (next_target, _) in zip(legs, legs[1:]):
+        assert upcoming == next_target
+    assert legs[-1][1] is None
