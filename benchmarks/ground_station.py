@@ -12,7 +12,8 @@ operation reads what arrived (``GroundStation.inbox``) and re-sends what went un
   the HEARTBEAT shows it (as QGC does).
 
 ``RetryPolicy`` says when: after ``timeout_s`` without an answer (the mission protocol's 250 ms
-per item), giving up after ``give_up_s`` without progress, or, like QGC and MAVSDK, after
+per item), giving up after ``give_up_s`` without progress (in an upload, without a request
+from the vehicle, which decides when to give up), or, like QGC and MAVSDK, after
 ``max_tries`` sends of one message.
 """
 
@@ -121,8 +122,9 @@ class GroundStation:
                 kind = msg.get_type()
                 if kind in ("MISSION_REQUEST_INT", "MISSION_REQUEST") and self.addressed(msg) \
                         and msg.mission_type == mission_type and 0 <= msg.seq < len(items):
+                    last_progress_s = now  # the vehicle drives the upload: while it asks, it is alive
                     if msg.seq > highest:
-                        highest, last_progress_s, tries = msg.seq, now, 0
+                        highest, tries = msg.seq, 0
                     last_sent = _item_message(items[msg.seq], mission_type)
                     sent_last_item = sent_last_item or msg.seq == len(items) - 1
                     self.send(last_sent)

@@ -19,8 +19,8 @@ logger = logging.getLogger(__name__)
 
 _NETWORK_SCHEMES = ("udpout", "udpin", "udp", "tcpin", "tcp", "udpbcast")
 DEFAULT_SERIAL_BAUD = 57600
-MESSAGES_PER_RECEIVE = 64
-"""Upper bound on one drain, so that a flood on one link cannot starve the loop (the rest waits)."""
+MESSAGES_PER_RECEIVE = 16
+"""Upper bound on one drain (the router reads again while its time budget lasts; the rest waits)."""
 # Frames held for one write are sent once they reach this many bytes: a datagram stays
 # within one Ethernet or Wi-Fi frame (1500 bytes less the IP and UDP headers).
 MAX_WRITE_BYTES = 1400

@@ -3,7 +3,8 @@
 from __future__ import annotations
 
 import logging
-from collections import defaultdict
+import time
+from collections import defaultdict, deque
 from typing import Callable, Iterable, Sequence
 
 from mavboat.link.endpoint import MESSAGES_PER_RECEIVE, Endpoint
@@ -15,6 +16,9 @@ from mavboat.mavlink import mavlink
 logger = logging.getLogger(__name__)
 
 _CRC_EXTRA_BYTES = tuple(bytes((value,)) for value in range(256))
+
+LINK_BUDGET_S = 0.003
+"""Handling time the links share per poll (a tenth of a 20 ms control period, with margin)."""
 
 Handler = Callable[[Endpoint, mavlink.MAVLink_message], None]
 Gate = Callable[[Endpoint, mavlink.MAVLink_message], Verdict]
@@ -58,6 +62,8 @@ class Router:
         self.sequences = SequenceFilter()
         """Drops frames a radio repeated or delivered late (before the gate: a signed copy is no forgery)."""
         self.taps: list[Tap] = []
+        self._pending: dict[int, deque[mavlink.MAVLink_message]] = defaultdict(deque)
+        """Messages read from a link and not yet handled (its budget ran out)."""
         self._payloads = MessagePayloads(sysid, compid)
         self.batch = _Batch(self)
 
@@ -73,44 +79,61 @@ class Router:
     @property
     def backlogged(self) -> bool:
         """True when a link has messages left from the last poll: poll again without waiting for a fd."""
-        return any(ep.backlog for ep in self.endpoints)
+        return any(ep.backlog for ep in self.endpoints) or any(self._pending.values())
 
     def fds(self) -> list[int]:
         """Descriptors of the links that can be waited on (a TCP link's changes when a client connects)."""
         return [fd for fd in (ep.fd for ep in self.endpoints) if fd is not None]
 
-    def poll(self, readable: Iterable[int] | None = None) -> int:
-        """Drain the links (only those whose fd is in ``readable`` when given, and the backlogged); return messages handled.
+    def poll(self, readable: Iterable[int] | None = None, budget_s: float = LINK_BUDGET_S) -> int:
+        """Handle what the links sent (only those whose fd is in ``readable`` when given, and the backlogged).
 
-        Each link gives at most ``MESSAGES_PER_RECEIVE`` messages per poll (a flood on one
-        link neither starves the loop nor the other links); what is left waits for the next
-        poll, and the link is ``backlogged`` until then. The replies go out together when the
-        links have been read.
+        The links share ``budget_s`` of handling time equally, each at least one message, so
+        that a flood on one link neither starves the control loop nor the other links: what
+        is left waits for the next poll, and the router is ``backlogged`` until then. The
+        replies go out together when the links have been read. Returns the messages handled.
         """
         handled = 0
         ready = set(readable) if readable is not None else None
+        share_s = budget_s / max(len(self.endpoints), 1)
         with self.batch:
             for ep in self.endpoints:
-                if ready is not None and ep.fd is not None and ep.fd not in ready and not ep.backlog:
+                waiting = self._pending[ep.index]
+                if not waiting and ready is not None and ep.fd is not None and ep.fd not in ready and not ep.backlog:
                     continue
-                for msg in ep.receive(MESSAGES_PER_RECEIVE):
-                    if msg.get_srcSystem() == self.sysid and msg.get_srcComponent() == self.compid:
-                        continue  # our own packets echoed back by a loop in the network
-                    if not self.sequences.fresh(ep.index, msg.get_srcSystem(), msg.get_srcComponent(), msg.get_seq()):
-                        continue
-                    verdict = Verdict.ACCEPT if self.gate is None else self.gate(ep, msg)
-                    if verdict is Verdict.REJECT:
-                        continue
-                    for tap in self.taps:
-                        tap("in", ep, msg, None)
-                    handlers = self._handlers if verdict is Verdict.ACCEPT else self._unsigned_handlers
-                    for handler in handlers.get(msg.get_type(), ()):
-                        try:
-                            handler(ep, msg)
-                        except Exception:
-                            logger.exception("handler for %s failed on %s", msg.get_type(), ep.url)
+                deadline = time.perf_counter() + share_s
+                read_once = False
+                while True:
+                    if not waiting:
+                        if read_once and not ep.backlog:
+                            break  # what the link had is handled
+                        waiting.extend(ep.receive(MESSAGES_PER_RECEIVE))
+                        read_once = True
+                        if not waiting:
+                            break
+                    self._dispatch(ep, waiting.popleft())
                     handled += 1
+                    if time.perf_counter() >= deadline:
+                        break
         return handled
+
+    def _dispatch(self, ep: Endpoint, msg: mavlink.MAVLink_message) -> None:
+        """``msg`` through the sequence filter and the gate, to the taps and the handlers."""
+        if msg.get_srcSystem() == self.sysid and msg.get_srcComponent() == self.compid:
+            return  # our own packets echoed back by a loop in the network
+        if not self.sequences.fresh(ep.index, msg.get_srcSystem(), msg.get_srcComponent(), msg.get_seq()):
+            return
+        verdict = Verdict.ACCEPT if self.gate is None else self.gate(ep, msg)
+        if verdict is Verdict.REJECT:
+            return
+        for tap in self.taps:
+            tap("in", ep, msg, None)
+        handlers = self._handlers if verdict is Verdict.ACCEPT else self._unsigned_handlers
+        for handler in handlers.get(msg.get_type(), ()):
+            try:
+                handler(ep, msg)
+            except Exception:
+                logger.exception("handler for %s failed on %s", msg.get_type(), ep.url)
 
     def send(self, ep: Endpoint, msg: mavlink.MAVLink_message) -> None:
         """Send ``msg`` on one link (replies go to the link the request came from)."""

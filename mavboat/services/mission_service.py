@@ -4,10 +4,13 @@ Follows the MAVLink mission protocol: an upload is driven by the vehicle (MISSIO
 MISSION_REQUEST_INT out per item, MISSION_ACK at the end). A missing item is asked for again
 after the link's measured round trip and four times its variation (TCP's retransmission timer,
 RFC 6298), within 0.1-1 s (0.5 s before the first measure); a round trip more than twice the
-shortest seen is left out (the ground station's own retry answered it), and the
-upload is given up after 5 s without an item: on a lossy radio a fixed count of tries would
-fail most long uploads (at 30 % loss each way, 5 tries lose one of 30 items). A repeated last
-item (its ACK was lost) is answered with the same ACK again. The legacy float MISSION_ITEM and
+shortest seen is left out (the ground station's own retry answered it), and the upload is
+given up after 5 s and 10 requests without an item: on a lossy radio a fixed count of tries
+alone would fail most long uploads (at 30 % loss each way, 5 tries lose one of 30 items). A
+repeated last item (its ACK was lost) is answered with the same ACK again; any other item
+outside an upload is left unanswered while no upload is under way (a late copy from an upload
+given up must not read as a refusal of the next one), DENIED while another ground station's
+is. The legacy float MISSION_ITEM and
 MISSION_REQUEST are accepted and answered in kind. One upload at a time: a second uploader (or
 its MISSION_CLEAR_ALL) is DENIED, the transfer in progress goes on. Every item is validated
 as it arrives and the whole list at the end; only a complete, valid list replaces the
@@ -42,7 +45,8 @@ MAX_ITEMS = 700
 FIRST_RETRY_S = 0.5
 RETRY_MIN_S, RETRY_MAX_S = 0.1, 1.0
 MAX_SILENCE_S = 5.0
-"""An upload with no item for this long is given up."""
+MIN_REQUESTS = 10
+"""An upload with no item for MAX_SILENCE_S and MIN_REQUESTS requests is given up."""
 REPEAT_ACK_S = 5.0
 """For this long after an upload ends, its last item sent again is answered with the same ACK."""
 _FLOAT_FRAMES = {  # MISSION_ITEM (float) frames and their _INT twins are the same frames here
@@ -66,6 +70,7 @@ class _Upload:
     last_request_s: float
     last_item_s: float
     retry_s: float = FIRST_RETRY_S
+    requests_unanswered: int = 0
     smoothed_rtt_s: float | None = None
     rtt_variation_s: float = 0.0
     shortest_rtt_s: float = math.inf
@@ -77,13 +82,14 @@ class _Upload:
         self.shortest_rtt_s = min(self.shortest_rtt_s, sample)
         if not self.repeated and sample <= 2.0 * self.shortest_rtt_s:
             if self.smoothed_rtt_s is None or self.smoothed_rtt_s > 2.0 * self.shortest_rtt_s:
-                self.smoothed_rtt_s, self.rtt_variation_s = sample, sample / 2.0
+                self.smoothed_rtt_s, self.rtt_variation_s = sample, sample / 4.0
             else:
                 self.rtt_variation_s = 0.75 * self.rtt_variation_s + 0.25 * abs(self.smoothed_rtt_s - sample)
                 self.smoothed_rtt_s = 0.875 * self.smoothed_rtt_s + 0.125 * sample
             retry_s = self.smoothed_rtt_s + 4.0 * self.rtt_variation_s
             self.retry_s = min(max(retry_s, RETRY_MIN_S), RETRY_MAX_S)
         self.last_item_s = now_s
+        self.requests_unanswered = 0
 
 
 @dataclass(frozen=True)
@@ -111,6 +117,20 @@ def item_from_message(msg: mavlink.MAVLink_message, mission_type: MissionType) -
         autocontinue=bool(msg.autocontinue), param1=msg.param1, param2=msg.param2, param3=msg.param3,
         param4=msg.param4, x=x, y=y, z=msg.z, mission_type=mission_type,
     )
+
+
+_INFINITE_RESULTS = (mavlink.MAV_MISSION_INVALID_PARAM1, mavlink.MAV_MISSION_INVALID_PARAM2,
+                     mavlink.MAV_MISSION_INVALID_PARAM3, mavlink.MAV_MISSION_INVALID_PARAM4,
+                     mavlink.MAV_MISSION_INVALID_PARAM7)
+
+
+def refuse_infinities(item: MissionItem) -> None:
+    """MissionError for an infinite param1-4 or z: NaN means "not given", an infinity means nothing."""
+    for result, name, value in zip(_INFINITE_RESULTS, ("param1", "param2", "param3", "param4", "z"),
+                                   (*item.params[:4], item.z)):
+        if math.isinf(value):
+            raise MissionError(result, item.seq, f"item {item.seq}: {name} is infinite",
+                               f"item {item.seq}: {name} must be a number or NaN (not given), got {value!r}")
 
 
 def _float_deg_to_e7(value: float) -> int:
@@ -176,12 +196,12 @@ class MissionService:
 
     # -------------------------------------------------------------- periodic
     def update(self, now_s: float) -> None:
-        """Re-request a missing upload item, or give the upload up after MAX_TRIES."""
+        """Re-request a missing upload item, or give the upload up (MAX_SILENCE_S and MIN_REQUESTS)."""
         upload = self._upload
         if upload is None:
             return
         wall = self._link_clock.now_s()
-        if wall - upload.last_item_s >= MAX_SILENCE_S:
+        if wall - upload.last_item_s >= MAX_SILENCE_S and upload.requests_unanswered >= MIN_REQUESTS:
             self._upload = None
             self._warn(f"mission upload timed out at item {len(upload.items)}")
             self._send_ack(upload.endpoint, upload.partner, upload.mission_type, mavlink.MAV_MISSION_OPERATION_CANCELLED)
@@ -230,7 +250,7 @@ class MissionService:
                     and msg.seq == finished.last_seq and mission_type == finished.mission_type
                     and self._link_clock.now_s() - finished.at_s < REPEAT_ACK_S):
                 self._send_ack(ep, partner, mission_type, finished.result)  # our ACK was lost
-            elif mission_type is not None:
+            elif upload is not None and mission_type is not None:
                 self._send_ack(ep, partner, mission_type, mavlink.MAV_MISSION_DENIED)
             return
         if mission_type != upload.mission_type:
@@ -244,6 +264,7 @@ class MissionService:
         upload.legacy = msg.get_type() == "MISSION_ITEM"
         try:
             item = item_from_message(msg, upload.mission_type)
+            refuse_infinities(item)
             if not (upload.mission_type == MissionType.MISSION and item.seq == 0):
                 validate_item(item)
         except MissionError as error:
@@ -268,7 +289,7 @@ class MissionService:
             return error.result
         try:
             self._accept(mission)
-        except OSError as error:
+        except (OSError, ValueError) as error:  # ValueError: a value the store cannot write
             logger.error("cannot persist the mission: %s", error)
             self._warn("mission not saved: storage error")
             return mavlink.MAV_MISSION_ERROR
@@ -276,6 +297,7 @@ class MissionService:
 
     def _request_next(self, upload: _Upload, repeat: bool = False) -> None:
         upload.repeated = repeat
+        upload.requests_unanswered += 1
         seq = len(upload.items)
         target_system, target_component = upload.partner
         if upload.legacy:

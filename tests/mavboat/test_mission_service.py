@@ -139,7 +139,7 @@ def test_a_timed_out_upload_leaves_the_previous_mission(bench):
     bench.send(mavlink.MAVLink_mission_count_message(1, 1, 4, 0))
     bench.receive("MISSION_REQUEST_INT")
     bench.send(item_int(items[0]))
-    for _ in range(6):
+    for _ in range(mission_service.MIN_REQUESTS + 1):  # 5 s and 10 requests without an item
         bench.link_clock.t += 1.1
         bench.run(0.2)
     ack = bench.receive("MISSION_ACK")

@@ -23,21 +23,21 @@ def heartbeat_frames(count: int, sysid: int = 240) -> list[bytes]:
     return frames
 
 
-def test_a_flood_on_one_link_is_taken_a_budget_per_poll_and_the_other_link_is_served(tmp_path):
+def test_a_flood_on_one_link_waits_its_turn_and_the_other_link_is_served(tmp_path):
     rig = LinkRig(tmp_path, [(CLEAN, CLEAN), (CLEAN, CLEAN)])
     try:
+        handled = []
+        rig.router.taps.append(lambda direction, ep, msg, frame: handled.append(ep.index) if direction == "in" else None)
         for frame in heartbeat_frames(500):
             rig.links[0].up.put(frame)
         rig.ground[1].mav.command_long_send(1, 1, mavlink.MAV_CMD_DO_SET_MODE, 0, 1, ModeNumber.HOLD, 0, 0, 0, 0, 0)
-        flooded, other = rig.router.endpoints
-        rig.router.poll()
-        assert flooded.stats.received == MESSAGES_PER_RECEIVE and rig.router.backlogged
+        rig.router.poll(budget_s=0.0)  # no time at all: one message from each link
+        assert handled == [0, 1] and rig.router.backlogged
         assert rig.vehicle.state.mode.number == ModeNumber.HOLD  # the other link was not kept waiting
-        polls = 1
+        assert rig.router.endpoints[0].stats.received <= MESSAGES_PER_RECEIVE  # read no further than needed
         while rig.router.backlogged:
             rig.router.poll()
-            polls += 1
-        assert flooded.stats.received == 500 and polls == -(-500 // MESSAGES_PER_RECEIVE)
+        assert handled.count(0) == 500
     finally:
         rig.close()
 
