@@ -121,3 +121,21 @@ def test_a_flood_of_refused_requests_is_announced_at_a_bounded_rate_critical_one
     now[0] += 1.0
     status.warning("refused again")
     assert sent[-1] == "refused again (80 more not shown)"
+
+
+def test_an_item_with_an_infinite_parameter_is_refused_and_the_mission_kept(tmp_path):
+    import dataclasses
+
+    from benchmarks.ground_station import TransferFailed
+
+    rig = LinkRig(tmp_path, [(LOSSLESS, LOSSLESS)])
+    station = GroundStation(rig.ground[0], rig.clock.now_s)
+    try:
+        before = rig.vehicle.mission_service.missions[MissionType.MISSION]
+        items = survey_mission(4)
+        items[2] = dataclasses.replace(items[2], param3=float("inf"))  # NaN means "not given"; this means nothing
+        (result,) = drive(rig.step, [station], [station.upload_mission(items)], 10.0, rig.clock.now_s)
+        assert isinstance(result, TransferFailed) and f"RESULT {mavlink.MAV_MISSION_INVALID_PARAM3}" in str(result)
+        assert rig.vehicle.mission_service.missions[MissionType.MISSION] is before
+    finally:
+        rig.close()
