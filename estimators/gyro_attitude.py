@@ -66,6 +66,16 @@ class GyroAttitudeTuning:
         Uncertainty at the first sample.
     max_healthy_angle_std_rad : float
         An angle whose standard deviation exceeds this makes the estimate unhealthy.
+    max_healthy_bias_std_rad_s : float
+        So does a yaw gyro bias not yet known to this: until then a turn would carry the heading
+        away by the bias times its duration (at 71 N, where the compass is weighed lightly,
+        the compass alone takes a few tens of seconds at rest to find it).
+    still_averaging_s, still_rate_rad_s, still_bias_sigma_rad_s : float
+        As ArduPilot calibrates its gyros at boot: if the yaw rate stays within
+        ``still_rate_rad_s`` over the first ``still_averaging_s``, its mean starts the yaw bias,
+        trusted to ``still_bias_sigma_rad_s`` (a floating boat rolls and pitches on a ripple but
+        hardly yaws); otherwise the compass finds it. Roll and pitch biases come from the
+        accelerometer within seconds.
     """
 
     angle_noise_rad2_s: float = math.radians(0.03) ** 2
@@ -75,8 +85,12 @@ class GyroAttitudeTuning:
     mag_heading_sigma_rad: float = math.radians(6.0)
     course_sigma_rad: float = math.radians(4.0)
     initial_angle_sigma_rad: float = math.radians(10.0)
-    initial_bias_sigma_rad_s: float = math.radians(1.0)
+    initial_bias_sigma_rad_s: float = math.radians(0.5)
     max_healthy_angle_std_rad: float = math.radians(5.0)
+    max_healthy_bias_std_rad_s: float = math.radians(0.15)
+    still_averaging_s: float = 1.0
+    still_rate_rad_s: float = math.radians(5.0)
+    still_bias_sigma_rad_s: float = math.radians(0.1)
 
 
 @dataclass(frozen=True)
@@ -154,6 +168,7 @@ class GyroAttitudeFilter:
     def __init__(self, tuning: GyroAttitudeTuning | None = None) -> None:
         self._tuning = tuning or GyroAttitudeTuning()
         self._gate = EARTH_WIDE_GATE
+        self._mag_sigma_rad = self._tuning.mag_heading_sigma_rad
         self.reset()
 
     def reset(self) -> None:
@@ -166,13 +181,22 @@ class GyroAttitudeFilter:
         self._tilt_history: deque[tuple[float, float, float, float, float, float]] = deque(maxlen=_TILT_HISTORY)
         """(f_x, f_y, f_z centripetal-corrected, roll, pitch, heading) of the latest samples."""
         self._rates = (0.0, 0.0, 0.0)
+        self._still_sum = [0.0, 0.0]
+        """Yaw gyro and time summed while the boat has not turned since the start (None once done)."""
         self._last_estimate: AttitudeEstimate | None = None
         self.mag_rejections = 0
         """Compass samples refused by the field gate since the start."""
 
     def expect_field(self, gate: FieldGate) -> None:
-        """Gate the compass around the field expected where the boat is."""
+        """Gate the compass around the field expected where the boat is, and weigh it by the dip there.
+
+        A tilt error e misleads the compass by about e tan(dip): 1.7 e at 60 deg, 6.3 e at 81 deg
+        (71 N), so the compass's noise is scaled by tan(dip) / tan(60 deg) where the field dips
+        more steeply than in the tuning's Italy.
+        """
         self._gate = gate
+        steepness = math.tan(min(abs(gate.inclination_rad), math.radians(89.0))) / math.tan(math.radians(60.0))
+        self._mag_sigma_rad = self._tuning.mag_heading_sigma_rad * max(1.0, steepness)
 
     def set_ground_motion(self, velocity_ne_m_s: tuple[float, float] | None,
                           accel_ne_m_s2: tuple[float, float] = (0.0, 0.0), accel_age_s: float = 0.0) -> None:
@@ -225,6 +249,8 @@ class GyroAttitudeFilter:
                                          _AngleBiasChannel(pitch0, angle_var, bias_var),
                                          _AngleBiasChannel(0.0, angle_var, bias_var)]
         roll_ch, pitch_ch, heading_ch = channels
+        if self._still_sum is not None:
+            self._average_while_still(r, dt_s)
         p -= roll_ch.bias
         q -= pitch_ch.bias
         r -= heading_ch.bias
@@ -245,6 +271,20 @@ class GyroAttitudeFilter:
         if mag_t is not None and math.isfinite(sum(mag_t)):
             mag_accepted = self._correct_heading(mag_t, declination_rad)
         return self._estimate(mag_accepted)
+
+    def _average_while_still(self, r: float, dt_s: float) -> None:
+        tuning = self._tuning
+        if abs(r) > tuning.still_rate_rad_s:
+            self._still_sum = None
+            return
+        total = self._still_sum
+        total[0] += r * dt_s
+        total[1] += dt_s
+        if total[1] >= tuning.still_averaging_s:
+            heading_ch = self._channels[2]
+            heading_ch.bias = total[0] / total[1]
+            heading_ch.p01, heading_ch.p11 = 0.0, tuning.still_bias_sigma_rad_s ** 2
+            self._still_sum = None
 
     def _correct_tilt(self, f_x: float, f_y: float, f_z: float, p: float, q: float, r: float,
                       heading: float, dt_s: float) -> None:
@@ -292,7 +332,7 @@ class GyroAttitudeFilter:
             heading_ch.angle = measured
             self._heading_initialised = True
             return True
-        sigma = self._tuning.mag_heading_sigma_rad
+        sigma = self._mag_sigma_rad
         heading_ch.correct(wrap_angle_rad(measured - heading_ch.angle), sigma * sigma)
         heading_ch.angle = wrap_angle_rad(heading_ch.angle)
         return True
@@ -300,8 +340,9 @@ class GyroAttitudeFilter:
     def _estimate(self, mag_accepted: bool) -> AttitudeEstimate:
         roll_ch, pitch_ch, heading_ch = self._channels
         variances = (roll_ch.p00, pitch_ch.p00, heading_ch.p00)
-        bound = self._tuning.max_healthy_angle_std_rad ** 2
-        healthy = self._heading_initialised and max(variances) <= bound
+        tuning = self._tuning
+        healthy = (self._heading_initialised and max(variances) <= tuning.max_healthy_angle_std_rad ** 2
+                   and heading_ch.p11 <= tuning.max_healthy_bias_std_rad_s ** 2)
         p, q, r = self._rates
         estimate = AttitudeEstimate(roll_ch.angle, pitch_ch.angle, heading_ch.angle, p, q, r,
                                     (roll_ch.bias, pitch_ch.bias, heading_ch.bias), variances,

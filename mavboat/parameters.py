@@ -11,7 +11,7 @@ from mavboat import algorithms, arming, estimation, estimation_fused, failsafe, 
 from mavboat.control import speed, steering
 from mavboat.navigation import line_of_sight, seed, station
 from mavboat.params import ParamRegistry, ParamSpec, ParamType
-from mavboat.services import nav_commands, signing_service
+from mavboat.services import mag_cal, nav_commands, signing_service
 
 VEHICLE_PARAMS = (
     ParamSpec("SYSID_MYGCS", ParamType.INT16, 0, 0, 255, "",
@@ -21,7 +21,7 @@ VEHICLE_PARAMS = (
 
 PARAM_GROUPS = (VEHICLE_PARAMS, algorithms.PARAMS, arming.PARAMS, pilot.PARAMS, estimation.PARAMS, estimation_fused.PARAMS, mission_runner.PARAMS, station.PARAMS,
                 line_of_sight.PARAMS, seed.PARAMS, steering.PARAMS, speed.PARAMS, nav_commands.PARAMS,
-                failsafe.PARAMS, fence.PARAMS, signing_service.PARAMS)
+                failsafe.PARAMS, fence.PARAMS, signing_service.PARAMS, mag_cal.PARAMS)
 
 
 def declared_params() -> ParamRegistry:
