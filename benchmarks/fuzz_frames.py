@@ -157,11 +157,6 @@ def records_to_datagrams(data: bytes, message_classes: Sequence[type]) -> list[b
     return datagrams
 
 
-def record(selector: int, body: bytes) -> bytes:
-    """One record of a fuzzer input (see ``records_to_datagrams``)."""
-    return bytes((selector, len(body))) + body
-
-
 class _Packer:
     """Packs messages as one sender, numbering its frames."""
 

@@ -100,10 +100,6 @@ class Channel:
         """Datagrams sent and not yet delivered."""
         return len(self._in_flight)
 
-    def next_due_s(self) -> float | None:
-        """When the next datagram arrives, if one is in flight."""
-        return self._in_flight[0][0] if self._in_flight else None
-
     def _schedule(self, due_s: float, datagram: bytes) -> None:
         heapq.heappush(self._in_flight, (due_s, next(self._order), datagram))
 

@@ -7,7 +7,6 @@ the socket is replaced. Each write is one datagram, as on UDP; each read takes o
 
 from __future__ import annotations
 
-from collections import deque
 from typing import Callable
 
 from mavboat.link.endpoint import Endpoint
@@ -50,22 +49,6 @@ class MemoryConnection(mavutil.mavfile):
 
     def close(self) -> None:
         """Nothing to release."""
-
-
-class Pipe:
-    """Two queues of datagrams, one each way, with no loss and no delay."""
-
-    def __init__(self) -> None:
-        self.to_vehicle: deque[bytes] = deque()
-        self.to_ground: deque[bytes] = deque()
-
-    def vehicle_inbox(self) -> bytes | None:
-        """The next datagram the vehicle receives."""
-        return self.to_vehicle.popleft() if self.to_vehicle else None
-
-    def ground_inbox(self) -> bytes | None:
-        """The next datagram the ground station receives."""
-        return self.to_ground.popleft() if self.to_ground else None
 
 
 def memory_endpoint(inbox: Inbox, outbox: Outbox, sysid: int, compid: int, index: int,
