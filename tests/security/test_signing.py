@@ -203,3 +203,14 @@ def test_setup_signing_is_refused_while_armed(bench, tmp_path):
     bench.vehicle.state.armed = True  # as after an arm: the key must not change under way
     bench.send(setup_signing(KEY))
     assert load_key(tmp_path) is None and not bench.vehicle.signing.gate.enabled
+
+
+def test_pymavlink_with_the_key_verifies_the_boat_and_is_obeyed(signed_bench):
+    signed_bench.gcs.setup_signing(KEY, sign_outgoing=True)
+    signed_bench.drain()
+    signed_bench.run(1.0)
+    assert signed_bench.receive("HEARTBEAT") is not None
+    signing = signed_bench.gcs.mav.signing
+    assert signing.goodsig_count > 0 and signing.badsig_count == 0  # pymavlink's own check of our tags
+    signed_bench.send(set_mode(ModeNumber.HOLD))  # signed by pymavlink
+    assert signed_bench.vehicle.state.mode.number == ModeNumber.HOLD
