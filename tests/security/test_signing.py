@@ -11,6 +11,7 @@ from mavboat.link.sequence import SequenceFilter
 from mavboat.link.signature import KEY_BYTES, signature_fields, tag_matches, timestamp_now
 from mavboat.mavlink import mavlink
 from mavboat.modes import ModeNumber
+from mission.items import MissionType
 from mavboat.signing_key import key_from_passphrase, key_path, load_key, save_key
 from tests.mavboat.harness import Bench
 from tests.security.frames import Sender, arm, mavlink1_frame, set_mode, setup_signing
@@ -214,3 +215,42 @@ def test_pymavlink_with_the_key_verifies_the_boat_and_is_obeyed(signed_bench):
     assert signing.goodsig_count > 0 and signing.badsig_count == 0  # pymavlink's own check of our tags
     signed_bench.send(set_mode(ModeNumber.HOLD))  # signed by pymavlink
     assert signed_bench.vehicle.state.mode.number == ModeNumber.HOLD
+
+
+def signed_upload(bench: Bench, sender: Sender, count: int = 3) -> None:
+    """A small mission uploaded with signed frames (home and two waypoints off Lake Vicchio's shore)."""
+    send_raw(bench, sender.frame(mavlink.MAVLink_mission_count_message(1, 1, count, 0)))
+    for _ in range(count):
+        request = bench.receive("MISSION_REQUEST_INT")
+        seq = request.seq
+        send_raw(bench, sender.frame(mavlink.MAVLink_mission_item_int_message(
+            1, 1, seq, 3 if seq else 0, 16, 0, 1, 0, 2, 0, 0, 439364450 + 100 * seq, 114654000, 0, 0)))
+    assert bench.receive("MISSION_ACK").type == mavlink.MAV_MISSION_ACCEPTED
+
+
+@pytest.mark.parametrize("attack", ["unsigned", "forged", "replayed", "mavlink1"])
+def test_a_mission_clear_that_is_not_signed_now_with_the_key_clears_nothing(signed_bench, attack):
+    from pymavlink.dialects.v10 import ardupilotmega as mavlink1
+
+    wall = [0.0]
+    signed_bench.router.sequences = SequenceFilter(clock=lambda: wall[0])
+    sender = Sender(KEY, follows=signed_bench.gcs.mav)
+    clear = mavlink.MAVLink_mission_clear_all_message(1, 1, 0)
+    captured = sender.frame(clear)
+    send_raw(signed_bench, captured)  # heard by an attacker on the way
+    signed_upload(signed_bench, sender)
+    service = signed_bench.vehicle.mission_service
+    uploaded = service.missions[MissionType.MISSION]
+    wall[0] += 60.0  # the frame numbers forgotten: only the signature stands in the way
+    if attack == "unsigned":
+        signed_bench.send(clear)
+    elif attack == "forged":
+        send_raw(signed_bench, Sender(OTHER_KEY, follows=signed_bench.gcs.mav).frame(clear))
+    elif attack == "replayed":
+        send_raw(signed_bench, captured)
+    else:
+        mav1 = mavlink1.MAVLink(None, srcSystem=254, srcComponent=190)
+        send_raw(signed_bench, bytes(mavlink1.MAVLink_mission_clear_all_message(1, 1).pack(mav1)))
+    assert service.missions[MissionType.MISSION] is uploaded and len(uploaded) == 3
+    reason = {"unsigned": "unsigned", "forged": "bad signature", "replayed": "replay", "mavlink1": "mavlink1"}[attack]
+    assert refused(signed_bench, reason) == 1
