@@ -20,7 +20,8 @@ def test_controllers_do_not_wind_up_while_disarmed(tmp_path):
         assert abs(steering.i) <= 4 * params["STR_ANG_I"] * abs(steering.error) * dt + 1e-12
         assert abs(speed.i) <= params["SPEED_I"] * abs(speed.error) * dt + 1e-12
         assert helm.setpoint.speed_m_s > 0.5  # the boat was asked to move all along
-        # ... and the speed set point ramps from rest again at every step: one step of SPEED_ACCEL
-        assert 0.0 < speed.setpoint <= params["SPEED_ACCEL"] * dt + 1e-9
+        # ... and the speed set point ramps again at every step from the speed the boat has (a
+        # few cm/s of drift): one step of SPEED_ACCEL above it, never 20 s of ramp
+        assert 0.0 < speed.setpoint <= max(speed.measurement, 0.0) + params["SPEED_ACCEL"] * dt + 1e-9
     finally:
         loop.close()

@@ -156,6 +156,14 @@ def test_a_steady_error_is_integrated_up_to_str_ang_imax():
     assert out.rudder == pytest.approx(16.2 / 45.0, rel=1e-6)
 
 
+def test_the_integral_does_not_grow_below_half_a_metre_per_second():
+    """At 0.4 m/s (station keeping, a slow turn) a held 10 deg error leaves the integral at 0."""
+    c = controller()
+    for _ in range(20):
+        out = steer(c, math.radians(10.0), 0.0, 0.0, 0.4, 1.0)
+    assert out.terms.i == 0.0
+
+
 def test_the_integral_does_not_grow_far_from_the_set_point():
     """e = 30 deg (beyond STR_I_ERR = 15 deg, a turn, not a disturbance): the integral stays 0."""
     c = controller()
@@ -165,12 +173,11 @@ def test_the_integral_does_not_grow_far_from_the_set_point():
 
 
 def test_the_integral_does_not_wind_up_while_the_rudder_is_hard_over():
-    """e = 12 deg at a quarter of the cruise speed (s = 4: P = 0.52 rad) with the boat swinging
-    to port at 2 rad/s (s_d = 2: D = +0.28 rad): 0.80 rad > 45 deg, the rudder is hard over and
-    the integral stays 0."""
+    """e = 12 deg at 0.6 m/s (s = 4: P = 0.52 rad) with the boat swinging to port at 2 rad/s
+    (s_d = 2: D = +0.28 rad): 0.80 rad > 45 deg, the rudder is hard over and the integral stays 0."""
     c = controller()
     for _ in range(100):
-        out = c.update(math.radians(12.0), nav(0.0, -2.0, cruise_speed() / 4), 0.1, 0.0)
+        out = c.update(math.radians(12.0), nav(0.0, -2.0, 0.6), 0.1, 0.0)
     assert out.rudder == 1.0 and out.terms.i == 0.0
 
 
