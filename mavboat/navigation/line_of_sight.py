@@ -63,7 +63,7 @@ PARAMS = (
     ParamSpec("NAV_CRAB_TC", ParamType.REAL32, 4.0, 0.0, 30.0, "s",
               "Time constant of the crab-angle filter; 0 = no crab compensation"),
     ParamSpec("NAV_XTE_TC", ParamType.REAL32, 3.0, 0.0, 10.0, "s",
-              "Time constant pulling the cross-track observer to the position; 0 = raw position"),
+              "Time constant pulling the smoothed guidance position to each new fix; 0 = raw fixes"),
     ParamSpec("NAV_TURN_RADIUS", ParamType.REAL32, 1.5, 0.0, 50.0, "m",
               "Turn radius planned at a waypoint passed without a hold (0 = turn at the waypoint)"),
     ParamSpec("NAV_SLOW_DIST", ParamType.REAL32, 4.0, 0.0, 50.0, "m",
@@ -75,7 +75,9 @@ PARAMS = (
 CRAB_MAX_RAD = math.radians(35.0)
 """A measured crab angle beyond this is a turn, not a current: it is not learnt."""
 CRAB_MIN_SPEED_SHARE = 0.6
-"""The crab angle is learnt only at this share of the leg speed or more (COG is noise when slow)."""
+"""The crab angle is learnt only at this share of the leg speed or more (COG is noise when slow)..."""
+CRAB_MAX_TURN_RATE_RAD_S = math.radians(10.0)
+"""... and not while turning faster than this (COG lags the heading in a turn)."""
 INTEGRATE_HEADING_RAD = math.radians(20.0)
 """... and only with the bow within this angle of the crab-corrected path (not in a turn)."""
 PLANNED_TURN_MAX_RAD = math.radians(120.0)
@@ -118,7 +120,7 @@ def turn_speed_share(heading_error_rad: float, slowest_share: float) -> float:
 
 
 class LineOfSightNavigator:
-    """ILOS guidance along origin -> target with crab compensation and a cross-track observer."""
+    """ILOS guidance along origin -> target: crab-compensated, on a smoothed position, turns planned."""
 
     def __init__(self, params: ParamRegistry) -> None:
         self._params = params
@@ -150,6 +152,7 @@ class LineOfSightNavigator:
         return (target_n - north_m) * math.cos(path) + (target_e - east_m) * math.sin(path) <= turn_start
 
     def plan_turn(self, upcoming: GeoPoint | None) -> None:
+        """The target after this leg's (the mode gives it before each guidance step)."""
         self._upcoming = upcoming
 
     def guide(self, leg: Leg, nav: NavState, dt_s: float) -> Guidance:
@@ -169,13 +172,15 @@ class LineOfSightNavigator:
         lookahead = lookahead_m(float(p["NAV_LOS_DIST"]), float(p["NAV_LOS_TIME"]), leg.speed_m_s)
         kappa = float(p["NAV_LOS_KI"])
         limit = float(p["NAV_LOS_IMAX"])
-        if abs(cross_track) <= float(p["NAV_LOS_IZONE"]) and abs(wrap_pi(self._path_rad - self.crab_rad - nav.yaw_rad)) <= INTEGRATE_HEADING_RAD:
+        on_course = abs(wrap_pi(self._path_rad - self.crab_rad - nav.yaw_rad)) <= INTEGRATE_HEADING_RAD
+        if abs(cross_track) <= float(p["NAV_LOS_IZONE"]) and on_course:
             self._integral_m += dt_s * ilos_integral_rate(cross_track, self._integral_m, kappa, lookahead)
         self._integral_m = max(-limit, min(limit, self._integral_m))
         course = ilos_course_rad(self._path_rad, cross_track, self._integral_m, kappa, lookahead)
         turn_start = self._turn_start_m(leg, self._frame, target_n, target_e)
         if turn_start is not None:
-            along_to_go = (target_n - north_m) * math.cos(self._path_rad) + (target_e - east_m) * math.sin(self._path_rad)
+            along_to_go = ((target_n - north_m) * math.cos(self._path_rad)
+                           + (target_e - east_m) * math.sin(self._path_rad))
             if along_to_go <= turn_start:
                 next_path = self._next_path_rad(self._frame, target_n, target_e)
                 next_cross = -(north_m - target_n) * math.sin(next_path) + (east_m - target_e) * math.cos(next_path)
@@ -222,7 +227,7 @@ class LineOfSightNavigator:
             return
         course = math.atan2(nav.vel_ned_m_s[1], nav.vel_ned_m_s[0])
         measured = wrap_pi(course - nav.yaw_rad)
-        if abs(measured) > CRAB_MAX_RAD or abs(nav.rates_rad_s[2]) > math.radians(10.0):
+        if abs(measured) > CRAB_MAX_RAD or abs(nav.rates_rad_s[2]) > CRAB_MAX_TURN_RATE_RAD_S:
             return
         self.crab_rad += first_order_gain(dt_s, time_constant) * (measured - self.crab_rad)
 

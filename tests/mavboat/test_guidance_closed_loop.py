@@ -36,7 +36,8 @@ def test_a_beam_current_leaves_no_steady_cross_track_error(tmp_path):
         assert loop.vehicle.modes.set_mode(ModeNumber.AUTO, "test") is None
         start = loop.sim.time_s
         track = []
-        loop.observers.append(lambda l: track.append((l.sim.time_s - start, l.sim.truth().lat_deg, l.sim.truth().lon_deg)))
+        loop.observers.append(
+            lambda l: track.append((l.sim.time_s - start, l.sim.truth().lat_deg, l.sim.truth().lon_deg)))
         loop.run(60.0, until=lambda l: l.vehicle.state.mode.number != ModeNumber.AUTO)
         data = np.array([row for row in track if row[0] >= 15.0])
         east_m = LocalFrame(*HOME).to_ne(data[-1, 1], data[-1, 2])[1]
