@@ -171,6 +171,7 @@ def main(argv: list[str] | None = None) -> int:
                   f"{flooded['max_step_s'] * 1e3:.2f} max), {flooded['rate_hz'] / quiet['rate_hz']:.3f} x the rate "
                   f"without traffic")
     if args.coverage_runs > 0:
+        sys.stdout.flush()  # the figures so far, before the child's minutes
         guided = coverage_guided(args.coverage_runs, args.seed)
         if guided is None:
             print("coverage-guided: atheris is not installed (pip install atheris)")

@@ -73,6 +73,10 @@ def _is_loopback_host(host: str) -> bool:
         return False
 
 
+def _keep_nothing(msg: mavlink.MAVLink_message) -> None:
+    """What the vehicle's links remember of a message after parsing it: nothing."""
+
+
 @dataclass
 class LinkStats:
     """Counters a link keeps for SYS_STATUS and for the logs."""
@@ -101,6 +105,12 @@ class Endpoint:
     backlog: bool = False
     """True when the last ``receive`` stopped at its limit: more may be waiting."""
     _outbox: bytearray = field(default_factory=bytearray, repr=False)
+
+    def __post_init__(self) -> None:
+        # pymavlink's per-sender bookkeeping (the last message of every type from every system
+        # id, a sequence count per system and component) is read by nothing in mavboat, and a
+        # flood of made-up ids grew it to tens of megabytes: whole seconds of garbage collection.
+        self.conn.post_message = _keep_nothing
 
     @classmethod
     def open(cls, url: str, sysid: int, compid: int, index: int, allow_any_port: bool = False) -> "Endpoint":
