@@ -6,7 +6,7 @@ navigation for both (NAV_TYPE 0), at 5 km/h unless the case says otherwise. From
 simulator's truth, while a mission leg is followed (the turns onto each leg included): the
 heading estimate's RMS and largest error, each estimate against the truth of the instant it
 is made for (after every control step); the position and velocity errors of the navigation
-state; the position standard deviation the estimator reports (EKF_STATUS_REPORT); the cost of
+state while it says its position can be trusted; the position standard deviation the estimator reports (EKF_STATUS_REPORT); the cost of
 one IMU update, as a ratio to the thesis' filters timed in the same case. With the ``ahrs``
 package installed, its Madgwick filter (gain 0.041) is run on the IMU samples of mavboat's run
 as an outside reference (the same compass correction and declination as mavboat's).
@@ -90,6 +90,7 @@ def at(place: Place, scenario: Scenario) -> Scenario:
 CALM = Scenario.default()
 WAVES = dataclasses.replace(CALM, waves=WaveParams(0.08, 1.3, math.radians(315.0)),
                             wind=Wind(4.0, math.radians(315.0), 1.0))
+CURRENT = dataclasses.replace(CALM, current=Current(0.3, math.radians(70.0)))
 HIGH_MOTOR_FIELD = dataclasses.replace(CALM, mag=dataclasses.replace(CALM.mag, motor_t_per_a=(6e-7, -2e-7, 8e-7)))
 IRON = dataclasses.replace(CALM, mag=dataclasses.replace(
     CALM.mag, hard_iron_t=(120e-7, -80e-7, 250e-7),
@@ -224,10 +225,11 @@ def sail(case: Case, est_type: int, seed: int, with_reference: bool) -> Result:
     table = np.array(rows, dtype=float)
     legs = table[:, 7] > 0
     heading = np.degrees(table[legs, 1])
-    position = np.hypot(table[:, 2], table[:, 3])
+    trusted = table[:, 8] > 0  # while the estimator says its position can be trusted
+    position = np.hypot(table[trusted, 2], table[trusted, 3])
     result = Result(True, heading_rms_deg=_rms(heading), heading_max_deg=float(np.max(np.abs(heading))),
                     position_rms_m=_rms(position), position_max_m=float(np.nanmax(position)),
-                    velocity_rms_m_s=_rms(np.hypot(table[:, 4], table[:, 5])),
+                    velocity_rms_m_s=_rms(np.hypot(table[trusted, 4], table[trusted, 5])),
                     reported_sd_m=float(np.nanmean(table[:, 6])), update_cost_s=timing[0] / max(1, timing[1]))
     result.note = _note(case, table, announced)
     if with_reference:
@@ -254,8 +256,10 @@ def _note(case: Case, table: np.ndarray, announced: list[str]) -> str:
         delay = lost[0, 0] - OUTAGE_S[0] if len(lost) else math.nan
         end = table[np.argmin(np.abs(time_s - (OUTAGE_S[1] - 0.05)))]
         error_per_axis = math.hypot(end[2], end[3]) / math.sqrt(2.0)
-        return (f"unhealthy {delay:.2f} s after loss; at 20 s error {error_per_axis:.1f} m/axis, "
-                f"reported sd {end[6]:.1f} m")
+        if not math.isfinite(end[6]):
+            return f"unhealthy {delay:.2f} s after loss; no position while lost (the last fix's, no fix)"
+        return (f"unhealthy {delay:.2f} s after loss; dead reckoning after 20 s: error {error_per_axis:.1f} m "
+                f"per axis, reported sd {end[6]:.1f} m")
     return ""
 
 
@@ -323,6 +327,7 @@ def cases(seed: int) -> list[Case]:
         Case("calm, turns", UTQIAGVIK, CALM, "square", default_motor),
         Case("waves + wind + turns", VICCHIO, WAVES, "square", default_motor),
         Case("waves + wind + turns", SYDNEY, WAVES, "square", default_motor),
+        Case("current 0.3 m/s (course != heading)", VICCHIO, CURRENT, "square", default_motor),
         Case("motor field x4, 8 km/h, no COMPASS_MOT", VICCHIO, HIGH_MOTOR_FIELD, "square", {"WP_SPEED": 2.2}),
         Case("motor field x4, 8 km/h, COMPASS_MOT", VICCHIO, HIGH_MOTOR_FIELD, "square",
              {"WP_SPEED": 2.2, **motor_params}),

@@ -19,14 +19,19 @@ and corrected by:
 - optionally GPS course over ground (``fuse_course``), which the caller offers on straight,
   fast runs.
 
-Why this shape (figures in ``benchmarks/estimation.py``): the thesis' filters weigh the
-accelerometer so heavily (R/Q = 30) that every surge of the speed controller tilts the
-estimated vertical by about a degree and a half, and the compass heading, tilt-compensated
-with it, errs by that times tan(dip). With the process noises set from the gyro's own noise
-density and bias walk, the vertical follows the gyro for several seconds and the
-accelerometer only removes the gyro's drift. A full quaternion EKF would couple the axes
-a boat never exercises (it stays within a few degrees of level); these channels cost a few
-microseconds in plain floats at 100 Hz.
+Why this shape, measured step by step in the closed loop (Lake Vicchio mission, calm, motor
+running, 200 s; pitch error / heading error RMS against the truth, turns included): the
+thesis' filters with exact tilt, 1.42 / 2.86 deg: they weigh the accelerometer so heavily
+(R/Q = 30) that every surge of the speed controller (0.28 m/s^2 RMS, 1.6 deg of apparent
+tilt) tilts the estimated vertical, and the compass, tilt-compensated with it, errs by that
+times tan(dip). Exact Euler kinematics and process noises set from the gyro's own noise
+density and bias walk (the vertical follows the gyro for seconds): 0.77 / 1.65 deg. The
+surge taken out with the GPS acceleration: 0.61 / 1.06 deg; the late GPS acceleration met with
+the accelerometer sample of its own time: 0.32 / 0.84 deg. The yaw bias from the first still
+second and the compass weighed by tan(dip) took the first turns' errors out (71 N: 22 deg
+peaks to 5). A full quaternion EKF would couple axes a boat never exercises (it stays within
+a few degrees of level); these channels run in plain floats at the thesis' filters' cost
+(``benchmarks/estimation.py`` prints the ratio).
 """
 
 from __future__ import annotations

@@ -6,9 +6,10 @@ COMPASS_MOTCT = 2, with the battery current), the attitude filter advanced, and 
 horizontal acceleration handed to the position filter. Per GPS fix: the first one fixes the
 local frame, the World Magnetic Model's declination and the field the compass gate expects;
 every one is fused at its own time (GPS_DELAY_MS before it arrived) with glitch gates
-(EK3_POS_I_GATE, EK3_VEL_I_GATE); on straight runs faster than EST_COG_SPEED, its course over
-ground corrects the heading when it agrees with it (a current's set, which makes the course
-differ from the heading, is kept out by that consistency gate).
+(EK3_POS_I_GATE, EK3_VEL_I_GATE). On straight runs the fixes tell the water's current
+(``estimators.water_current``); the course through the water (the velocity over ground less
+the current) then corrects the heading above EST_COG_SPEED when it agrees with it, and the
+turn's centripetal acceleration is taken from the velocity through the water.
 """
 
 from __future__ import annotations
@@ -21,6 +22,7 @@ from estimators.base import AttitudeEstimate
 from estimators.compass_correction import CompassCorrection
 from estimators.declination import decimal_year, geomagnetic_field
 from estimators.gyro_attitude import FieldGate, GyroAttitudeFilter, velocity_slope
+from estimators.water_current import WaterCurrentEstimator
 from estimators.position_velocity import (
     PositionVelocityEstimate,
     PositionVelocityFilter,
@@ -63,6 +65,8 @@ _MIN_POSITION_SIGMA_M = 0.05
 _STRAIGHT_RATE_RAD_S = math.radians(2.0)
 _STRAIGHT_FOR_S = 3.0
 _COURSE_GATE_RAD = math.radians(4.0)
+_CURRENT_MIN_SPEED_M_S = 0.5
+"""Slower, the bow and the way through the water part (leeway, a turn): no current estimate."""
 _POSITION_OK_VARIANCE_M2 = 15.0 ** 2
 _ACCEL_WINDOW_FIXES = 5
 """GPS velocities over which the acceleration is fitted (0.6 s at 10 Hz)."""
@@ -75,6 +79,7 @@ class FusedEstimator:
         self._params = params
         self._year = decimal_year(date or datetime.now(timezone.utc))
         self._attitude_filter = GyroAttitudeFilter()
+        self._water_current = WaterCurrentEstimator()
         self._position_filter = PositionVelocityFilter(self._position_tuning())
         self._estimate: AttitudeEstimate | None = None
         self._last_imu_time_s: float | None = None
@@ -119,7 +124,8 @@ class FusedEstimator:
         if position.initialised:
             # through an outage the dead-reckoned velocity still takes a turn out of the accelerometer
             accel_age_s = sample.time_s - self._gps_accel_time_s
-            self._attitude_filter.set_ground_motion(position.velocity_ne_m_s, self._gps_accel_ne, accel_age_s)
+            self._attitude_filter.set_ground_motion(self._through_water(position.velocity_ne_m_s),
+                                                    self._gps_accel_ne, accel_age_s)
         else:
             self._attitude_filter.set_ground_motion(None)
         est = self._estimate = self._attitude_filter.update(sample.accel_m_s2, sample.gyro_rad_s, mag, dt,
@@ -165,7 +171,10 @@ class FusedEstimator:
         if result.position_reset:
             self._glitching = False
             self._notices.append("GPS position reset after a lasting jump")
-        if result.velocity_accepted:
+        if result.velocity_accepted and self._straight_for(fix.time_s) and fix.ground_speed_m_s >= _CURRENT_MIN_SPEED_M_S:
+            heading = self._attitude_filter.heading_rad
+            if heading is not None:
+                self._water_current.add(fix.time_s, fix.vel_ned_m_s[:2], heading)
             self._fuse_course(fix)
 
     def on_battery(self, battery: BatteryState) -> None:
@@ -225,16 +234,29 @@ class FusedEstimator:
         )
 
     # ------------------------------------------------------------------ inside
+    def _straight_for(self, time_s: float) -> bool:
+        """The boat has not turned for _STRAIGHT_FOR_S."""
+        return self._straight_since_s is not None and time_s - self._straight_since_s >= _STRAIGHT_FOR_S
+
+    def _through_water(self, velocity_ne_m_s: tuple[float, float]) -> tuple[float, float]:
+        """A velocity over ground less the current, once the current is known."""
+        current = self._water_current.current_ne_m_s
+        if current is None:
+            return velocity_ne_m_s
+        return velocity_ne_m_s[0] - current[0], velocity_ne_m_s[1] - current[1]
+
     def _fuse_course(self, fix: GpsFix) -> None:
+        """The course through the water (over ground until the current is known) as the heading,
+        above EST_COG_SPEED and when it agrees with the heading to _COURSE_GATE_RAD."""
         threshold = self._params["EST_COG_SPEED"]
-        straight_since = self._straight_since_s
-        if (threshold <= 0.0 or fix.ground_speed_m_s < threshold or straight_since is None
-                or fix.time_s - straight_since < _STRAIGHT_FOR_S):
+        if threshold <= 0.0 or fix.ground_speed_m_s < threshold:
             return
         heading = self._attitude_filter.heading_rad
-        if heading is None or abs(math.remainder(fix.course_rad - heading, 2.0 * math.pi)) > _COURSE_GATE_RAD:
+        north, east = self._through_water(fix.vel_ned_m_s[:2])
+        course = math.atan2(east, north)
+        if heading is None or abs(math.remainder(course - heading, 2.0 * math.pi)) > _COURSE_GATE_RAD:
             return
-        self._attitude_filter.fuse_course(fix.course_rad)
+        self._attitude_filter.fuse_course(course)
 
     def _position_tuning(self) -> PositionVelocityTuning:
         p = self._params
