@@ -18,7 +18,7 @@ logger = logging.getLogger(__name__)
 _CRC_EXTRA_BYTES = tuple(bytes((value,)) for value in range(256))
 
 LINK_BUDGET_S = 0.003
-"""Handling time the links share per poll (a tenth of a 20 ms control period, with margin)."""
+"""Handling time the links share per poll: 15 % of the 20 ms control period."""
 
 Handler = Callable[[Endpoint, mavlink.MAVLink_message], None]
 Gate = Callable[[Endpoint, mavlink.MAVLink_message], Verdict]
