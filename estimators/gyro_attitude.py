@@ -10,8 +10,8 @@ by the bias-corrected gyro through the exact Euler kinematics
 and corrected by:
 
 - the gravity direction of the accelerometer once the boat's own acceleration is taken out
-  (the turn's centripetal part, body rate x velocity over ground, and the surge, the GPS
-  acceleration along the heading), its noise inflated by how far the specific force's length
+  (the turn's centripetal part, body rate x velocity through the water, and the surge, the
+  GPS acceleration along the heading), its noise inflated by how far the specific force's length
   strays from g (waves, what the corrections miss);
 - the tilt-compensated magnetic heading (exact rotation with the filter's own roll and
   pitch), only for samples whose strength and inclination agree with the field expected at
@@ -205,8 +205,8 @@ class GyroAttitudeFilter:
 
     def set_ground_motion(self, velocity_ne_m_s: tuple[float, float] | None,
                           accel_ne_m_s2: tuple[float, float] = (0.0, 0.0), accel_age_s: float = 0.0) -> None:
-        """The velocity over ground (north, east), m/s, for the centripetal correction, and the
-        acceleration over ground measured by the GPS, m/s^2, as it was ``accel_age_s`` ago: its
+        """The velocity through the water (north, east; over ground where the current is not known),
+        m/s, for the centripetal correction, and the acceleration over ground measured by the GPS, m/s^2, as it was ``accel_age_s`` ago: its
         part along the heading (the surge) is taken out of the accelerometer sample of that
         time, whose tilt then corrects the filter as it was then. None forgets both."""
         self._velocity_ne = velocity_ne_m_s

@@ -69,7 +69,7 @@ _CURRENT_MIN_SPEED_M_S = 0.5
 """Slower, the bow and the way through the water part (leeway, a turn): no current estimate."""
 _POSITION_OK_VARIANCE_M2 = 15.0 ** 2
 _ACCEL_WINDOW_FIXES = 5
-"""GPS velocities over which the acceleration is fitted (0.6 s at 10 Hz)."""
+"""GPS velocities over which the acceleration is fitted (0.4 s at 10 Hz: longer lags, shorter is noisier)."""
 
 
 class FusedEstimator:
