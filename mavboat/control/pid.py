@@ -56,6 +56,11 @@ class Pid:
         self._last_error: float | None = None
         self._last_measurement: float | None = None
 
+    @property
+    def integral(self) -> float:
+        """The integral term as it stands (output units)."""
+        return self._integral
+
     def update(self, error: float, measurement: float, dt_s: float, feed_forward: float = 0.0,
                setpoint: float = math.nan, measurement_rate: float | None = None) -> PidTerms:
         """Advance by ``dt_s`` with ``error`` (= setpoint - measurement, already wrapped if angular).

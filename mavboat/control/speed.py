@@ -14,7 +14,8 @@ Default (NAV_TYPE 0), as ArduPilot's speed controller with what a slow boat need
   grows only once the ramp has reached the demand, within SPEED_I_ERR of it and while the
   throttle is not saturated in that direction, up to SPEED_IMAX: enough for a current from
   ahead or a battery at 20 %. (Integrating the boat's lag behind the ramp overshot every
-  speed step by 10 %.)
+  speed step by 10 %.) Unwinding towards zero is always allowed: a boat coasting into a
+  hold faster than asked wound it negative, and frozen there it held the next leg 25 % slow.
 
 Seed (NAV_TYPE 1): the thesis' speed PID on GPS speed in km/h with output in servo units
 0..90 above the ESC's neutral, every 50 ms, integral clamped to +-SEED_SPD_IMAX; with
@@ -125,7 +126,8 @@ class SpeedController:
         setpoint = self._setpoint_m_s
         error = setpoint - speed
         ramping = abs(setpoint - desired_m_s) > 1e-9
-        self._pid.gains = self._gains(integrate=not ramping and abs(error) <= float(p["SPEED_I_ERR"]))
+        unwinding = error * self._pid.integral < 0.0
+        self._pid.gains = self._gains(integrate=unwinding or (not ramping and abs(error) <= float(p["SPEED_I_ERR"])))
         feed_forward = map_throttle(setpoint, float(p["CRUISE_SPEED"]), p["CRUISE_THROTTLE"] / 100.0,
                                     p["SPEED_THR_MIN"] / 100.0)
         terms = self._pid.update(error, speed, dt_s, feed_forward, setpoint=setpoint)

@@ -13,7 +13,8 @@ the hull (docs/control.md has the derivation, the bandwidth and the damping):
 - conditional integration: the integral grows only within STR_I_ERR of the set point, at
   0.5 m/s or more (slower, the rudder has little authority and a slow turn while station
   keeping would wind it up for the next leg), and while the rudder is not saturated in the
-  direction it would grow; it is clamped to STR_ANG_IMAX;
+  direction it would grow; it is clamped to STR_ANG_IMAX; unwinding towards zero is always
+  allowed;
 - gains scheduled with speed: with K ~ U and T ~ 1/U, pole placement at a fixed omega_n and
   zeta gives Kp, Ki ~ 1 / U^2 (s_p = (CRUISE_SPEED / U)^2) and Kd about ~ 1 / U (s_d), capped
   at 4 times and 2 times below 0.5 m/s;
@@ -123,7 +124,8 @@ class HeadingController:
         speed = nav.ground_speed_m_s
         scale_p, scale_d = speed_schedule(cruise, speed) if p["STR_SPD_SCALE"] else (1.0, 1.0)
         error = wrap_pi(desired_rad - nav.yaw_rad)
-        integrate = abs(error) <= math.radians(p["STR_I_ERR"]) and speed >= _MIN_SCALING_SPEED_M_S
+        unwinding = error * self._pid.integral < 0.0
+        integrate = unwinding or (abs(error) <= math.radians(p["STR_I_ERR"]) and speed >= _MIN_SCALING_SPEED_M_S)
         self._pid.gains = self._gains(scale_p, scale_d, integrate)
         turn_rate = self._desired_turn_rate(desired_rad, dt_s)
         nomoto_k = float(p["STR_NOMOTO_K"]) * max(speed, _MIN_SCALING_SPEED_M_S) / cruise

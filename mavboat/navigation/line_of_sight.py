@@ -12,11 +12,13 @@ line in a current on a small, slow boat:
 
 - the look-ahead Delta grows with speed, Delta = max(NAV_LOS_DIST, NAV_LOS_TIME * U): a
   constant time to reach the line rather than a constant distance;
-- the heading asked for is that course minus the crab angle beta = course over ground -
-  heading, measured from the GPS velocity and low-passed (NAV_CRAB_TC) while the boat makes
-  way along the leg. A beam current of V_c at speed U needs beta = asin(V_c / U), 12 deg at
-  0.3 m/s and 5 km/h: measured, it is compensated at once on every leg, whatever the leg's
-  direction, and the integral is left only the residual (compass bias, model error);
+- the heading asked for is that course minus the crab angle beta (course over ground -
+  heading) the leg needs. A beam current of V_c at speed U needs beta = asin(V_c / U), 12 deg
+  at 0.3 m/s and 5 km/h. The current itself is learnt (``CurrentEstimator``: the slip across
+  the bow on every heading sailed), so each new leg starts with the crab angle its direction
+  needs; what that model leaves of the measured crab angle (compass bias, model error) is
+  low-passed (NAV_CRAB_TC) and added. Both learn only while the boat makes way on a steady
+  course, and the integral is left only the remainder;
 - the position fed to the law is smoothed (``PositionSmoother``): predicted from the ground
   velocity (Doppler, 0.07 m/s noise) and pulled towards each new fix with the time constant
   NAV_XTE_TC, so the 0.3 m white noise of a standalone GPS does not reach the rudder as a
@@ -45,6 +47,7 @@ import math
 from mission.geodesy import GeoPoint, LocalFrame, wrap_pi
 from mission.legs import Leg, reached_radius_or_line
 from mavboat.navigation.base import Guidance
+from mavboat.navigation.current_estimate import CurrentEstimator, crab_for_path
 from mavboat.navigation.position_smoother import PositionSmoother
 from mavboat.params import ParamRegistry, ParamSpec, ParamType
 from mavboat.state import NavState
@@ -61,7 +64,7 @@ PARAMS = (
     ParamSpec("NAV_LOS_IMAX", ParamType.REAL32, 5.0, 0.0, 50.0, "m",
               "Limit of the integral cross-track state"),
     ParamSpec("NAV_CRAB_TC", ParamType.REAL32, 4.0, 0.0, 30.0, "s",
-              "Time constant of the crab-angle filter; 0 = no crab compensation"),
+              "Time constant of the crab-angle residual filter; 0 = no crab compensation (nor current model)"),
     ParamSpec("NAV_XTE_TC", ParamType.REAL32, 3.0, 0.0, 10.0, "s",
               "Time constant pulling the smoothed guidance position to each new fix; 0 = raw fixes"),
     ParamSpec("NAV_TURN_RADIUS", ParamType.REAL32, 1.5, 0.0, 50.0, "m",
@@ -130,12 +133,18 @@ class LineOfSightNavigator:
         self._integral_m = 0.0
         self._smoother = PositionSmoother()
         self._upcoming: GeoPoint | None = None
+        self.current = CurrentEstimator()
+        """The water current learnt so far, kept from leg to leg."""
+        self.crab_residual_rad = 0.0
+        """What the current model leaves of the measured crab angle (compass bias, model error)."""
         self.crab_rad = 0.0
-        """The learnt crab angle (course over ground minus heading), kept from leg to leg."""
+        """The crab angle (course over ground minus heading) applied on the leg being sailed."""
 
     def reset(self) -> None:
         self._leg_key = None
         self._integral_m = 0.0
+        self.current.reset()
+        self.crab_residual_rad = 0.0
         self.crab_rad = 0.0
 
     def reached(self, leg: Leg, position: GeoPoint) -> bool:
@@ -169,6 +178,7 @@ class LineOfSightNavigator:
             return Guidance(bearing, self._speed(leg, distance_m, 0.0), distance_m, 0.0, bearing)
         cross_track = -north_m * math.sin(self._path_rad) + east_m * math.cos(self._path_rad)
         self._learn_crab(leg, nav, dt_s)
+        self.crab_rad = crab_for_path(self.current.current_ne, self._path_rad, leg.speed_m_s) + self.crab_residual_rad
         lookahead = lookahead_m(float(p["NAV_LOS_DIST"]), float(p["NAV_LOS_TIME"]), leg.speed_m_s)
         kappa = float(p["NAV_LOS_KI"])
         limit = float(p["NAV_LOS_IMAX"])
@@ -218,18 +228,23 @@ class LineOfSightNavigator:
         return min(start, 0.5 * length, 0.5 * next_length)
 
     def _learn_crab(self, leg: Leg, nav: NavState, dt_s: float) -> None:
-        """Low-pass the measured crab angle while the boat makes way on a steady course."""
+        """Learn the current and the crab residual while the boat makes way on a steady course."""
         time_constant = float(self._params["NAV_CRAB_TC"])
         if time_constant <= 0.0:
-            self.crab_rad = 0.0
+            self.current.reset()
+            self.crab_residual_rad = 0.0
             return
-        if nav.ground_speed_m_s < CRAB_MIN_SPEED_SHARE * leg.speed_m_s:
+        speed = nav.ground_speed_m_s
+        if speed < CRAB_MIN_SPEED_SHARE * leg.speed_m_s:
             return
-        course = math.atan2(nav.vel_ned_m_s[1], nav.vel_ned_m_s[0])
+        velocity = (nav.vel_ned_m_s[0], nav.vel_ned_m_s[1])
+        course = math.atan2(velocity[1], velocity[0])
         measured = wrap_pi(course - nav.yaw_rad)
         if abs(measured) > CRAB_MAX_RAD or abs(nav.rates_rad_s[2]) > CRAB_MAX_TURN_RATE_RAD_S:
             return
-        self.crab_rad += first_order_gain(dt_s, time_constant) * (measured - self.crab_rad)
+        self.current.update(nav.yaw_rad, velocity, dt_s)
+        residual = measured - crab_for_path(self.current.current_ne, course, speed)
+        self.crab_residual_rad += first_order_gain(dt_s, time_constant) * (residual - self.crab_residual_rad)
 
     def _speed(self, leg: Leg, distance_m: float, heading_error_rad: float) -> float:
         """Leg speed, ramped down over NAV_SLOW_DIST before a hold and slowed in sharp turns."""

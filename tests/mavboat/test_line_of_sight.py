@@ -250,16 +250,35 @@ def moving_boat(leg: Leg, north_m: float, east_m: float, yaw_rad: float, course_
 
 
 def test_a_measured_crab_angle_turns_the_bow_up_current_by_as_much():
-    """On the line of a northbound leg, bow north but the ground track 10 deg to starboard (a
-    current from port): after 60 s of 0.1 s steps the crab filter (4 s) has learnt 10 deg and
-    the bow is asked 10 deg to port of the path."""
+    """On the line of a northbound leg, bow north but the ground track 10 deg to starboard at
+    1.5 m/s (a current from port): after 60 s of 0.1 s steps the current learnt is the slip
+    across the bow, 1.5 sin(10 deg) = 0.26 m/s east, which on this leg needs 10 deg of crab; the
+    bow is asked about 10 deg to port of the path (the residual filter takes the last 0.2 deg)."""
     leg = leg_from(LAKE, 100.0, 0.0)
     nav = navigator(NAV_XTE_TC=0.0)
     crab = math.radians(10.0)
     for _ in range(600):
         guidance = nav.guide(leg, moving_boat(leg, 10.0, 0.0, 0.0, crab, SPEED_M_S), 0.1)
-    assert nav.crab_rad == pytest.approx(crab, rel=1e-3)
-    assert guidance.heading_rad == pytest.approx(-crab, abs=1e-3)
+    assert nav.current.current_ne[1] == pytest.approx(SPEED_M_S * math.sin(crab), rel=0.01)
+    assert nav.crab_rad == pytest.approx(crab, abs=math.radians(0.3))
+    assert guidance.heading_rad == pytest.approx(-nav.crab_rad, abs=1e-9)
+
+
+def test_a_current_learnt_on_one_leg_gives_the_next_leg_its_crab_angle_at_once():
+    """0.3 m/s of current toward the north learnt sailing east; on a fresh westbound leg at
+    1.5 m/s the first step already asks asin(0.3 / 1.5) = 11.5 deg of crab: the current sets
+    the boat to starboard, so the bow points that much south of west, up-current."""
+    nav = navigator(NAV_XTE_TC=0.0)
+    east = leg_from(LAKE, 0.0, 100.0)
+    # bow east, slipping north at 0.3 m/s: ground velocity (0.3, 1.5)
+    boat = moving_boat(east, 0.0, 10.0, math.pi / 2, math.atan2(1.5, 0.3), math.hypot(1.5, 0.3))
+    for _ in range(300):
+        nav.guide(east, boat, 0.1)
+    west = leg_from(LocalFrame(LAKE.lat_deg, LAKE.lon_deg).to_latlon(0.0, 100.0), 0.0, -100.0, seq=2)
+    nav.guide(west, boat_at(west, 0.0, -1.0, yaw_rad=-math.pi / 2), 0.1)
+    expected = math.asin(0.3 / 1.5)
+    assert nav.current.current_ne[0] == pytest.approx(0.3, rel=0.02)
+    assert nav.crab_rad - nav.crab_residual_rad == pytest.approx(expected, abs=1e-3)
 
 
 def test_the_crab_angle_is_not_learnt_slow_turning_or_beyond_35_degrees():
