@@ -13,6 +13,7 @@ of one message: at this loss that fails most long uploads.
 from __future__ import annotations
 
 import argparse
+import logging
 import statistics
 import sys
 import tempfile
@@ -70,6 +71,7 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--max-tries", type=int, default=None, help="give up after this many sends of one message")
     parser.add_argument("--seed", type=int, default=16)
     args = parser.parse_args(argv)
+    logging.getLogger("mavboat").setLevel(logging.ERROR)  # the boat's own timed-out uploads are counted, not printed
     retry = RetryPolicy(max_tries=args.max_tries)
     clean = transfers(LOSSLESS, args.baseline_transfers, args.items, retry, args.seed)
     lossy = transfers(LOSSY, args.transfers, args.items, retry, args.seed)
