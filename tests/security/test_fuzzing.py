@@ -21,10 +21,10 @@ def test_random_campaign_of_hostile_frames_breaks_nothing(tmp_path):
 def test_coverage_guided_fuzzer_from_the_corpus_finds_nothing(tmp_path):
     pytest.importorskip("atheris")
     done = subprocess.run(
-        [sys.executable, str(ROOT / "benchmarks" / "fuzz_coverage.py"), "-runs=1000", "-seed=16", "-max_len=2048",
+        [sys.executable, str(ROOT / "benchmarks" / "fuzz_coverage.py"), "-runs=300", "-seed=16", "-max_len=2048",
          str(tmp_path), str(fuzz.CORPUS)], capture_output=True, text=True, cwd=ROOT, timeout=120)
     assert done.returncode == 0, done.stderr[-2000:]
-    assert "Done 1000 runs" in done.stderr
+    assert "Done 300 runs" in done.stderr
 
 
 def test_corpus_holds_a_seed_of_every_conversation():

@@ -84,6 +84,7 @@ def test_mavproxy_with_the_key_drives_and_uploads_a_mission(signed_session) -> N
     proxy.expect(r"refused unsigned [1-9]")
 
 
+@pytest.mark.slow
 def test_after_a_restart_the_key_holds_and_mavproxy_signing_key_gets_parameters(signed_session) -> None:
     boat, proxy, workdir = signed_session
     proxy.close()

@@ -13,7 +13,7 @@ import pytest
 
 from tests.e2e.boat import ROOT, Boat, MavProxy
 
-pytestmark = pytest.mark.e2e
+pytestmark = [pytest.mark.e2e, pytest.mark.slow]  # two MAVProxys: about 12 s (-m slow)
 
 WAYPOINTS_FILE = ROOT / "mission" / "examples" / "lake_vicchio.waypoints"
 
