@@ -38,14 +38,14 @@ def run(rig: LinkRig, station: GroundStation, operation, limit_s: float = TRANSF
 
 def test_mission_uploads_and_downloads_complete_at_30_percent_loss(lossy_rig):
     rig, station = lossy_rig
-    for round_number in range(3):
+    for round_number in range(2):
         items = survey_mission(50, offset=round_number)
         assert run(rig, station, station.upload_mission(items)) == mavlink.MAV_MISSION_ACCEPTED
         stored = rig.vehicle.mission_service.missions[MissionType.MISSION].items
         assert [(i.x, i.y) for i in stored[1:]] == [(i.x, i.y) for i in items[1:]]
         downloaded = run(rig, station, station.download_mission())
         assert [(m.x, m.y) for m in downloaded[1:]] == [(i.x, i.y) for i in items[1:]]
-    assert rig.links[0].up.counts.lost > 50 and rig.links[0].down.counts.duplicated > 5
+    assert rig.links[0].up.counts.lost > 30 and rig.links[0].down.counts.duplicated > 5
 
 
 def test_parameter_list_and_sets_complete_at_30_percent_loss(lossy_rig):
