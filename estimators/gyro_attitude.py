@@ -27,7 +27,7 @@ tilt) tilts the estimated vertical, and the compass, tilt-compensated with it, e
 times tan(dip). Exact Euler kinematics and process noises set from the gyro's own noise
 density and bias walk (the vertical follows the gyro for seconds): 0.77 / 1.65 deg. The
 surge taken out with the GPS acceleration: 0.61 / 1.06 deg; the late GPS acceleration met with
-the accelerometer sample of its own time: 0.32 / 0.84 deg. The yaw bias from the first still
+the accelerometer sample of its own time: 0.32 / 0.84 deg. The yaw bias from the first still half
 second and the compass weighed by tan(dip) took the first turns' errors out (71 N: 22 deg
 peaks to 5). A full quaternion EKF would couple axes a boat never exercises (it stays within
 a few degrees of level); these channels run in plain floats at the thesis' filters' cost
@@ -93,7 +93,7 @@ class GyroAttitudeTuning:
     initial_bias_sigma_rad_s: float = math.radians(0.5)
     max_healthy_angle_std_rad: float = math.radians(5.0)
     max_healthy_bias_std_rad_s: float = math.radians(0.15)
-    still_averaging_s: float = 1.0
+    still_averaging_s: float = 0.5
     still_rate_rad_s: float = math.radians(5.0)
     still_bias_sigma_rad_s: float = math.radians(0.1)
 

@@ -38,6 +38,7 @@ from mavboat.pilot import PilotInput
 from mavboat.scheduler import Scheduler
 from mavboat.services.commands import CommandService
 from mavboat.services.ftp import FtpNak
+from mavboat.services.compass_mot import CompassMotContext, CompassMotService
 from mavboat.services.mag_cal import MagCalContext, MagCalService
 from mavboat.services.mission_service import MissionService
 from mavboat.services.nav_commands import NavCommands, NavContext
@@ -125,6 +126,8 @@ class Vehicle:
         self.telemetry.add_builder("MISSION_CURRENT", self.missions.mission_current_message)
         self.telemetry.add_builder("NAV_CONTROLLER_OUTPUT", lambda: nav_controller_output(state, self.helm.guidance))
         self.mag_cal = MagCalService(MagCalContext(state, self.params, router, self.commands, self.status.info))
+        self.compass_mot = CompassMotService(CompassMotContext(state, self.params, router, self.commands,
+                                                               self.status.info))
         self.telemetry.add_builder("EKF_STATUS_REPORT", lambda: ekf_status_report(self.algorithms.estimator.status(clock.now_s())))
 
         self.scheduler = Scheduler()
@@ -135,6 +138,7 @@ class Vehicle:
         self.scheduler.add("transfers", CONTROL_RATE_HZ, self.mission_service.update, budget_s=0.0005)
         self.scheduler.add("failsafe", 10.0, self.failsafes.update, budget_s=0.001)
         self.scheduler.add("mag_cal", 10.0, self.mag_cal.update, budget_s=0.002)
+        self.scheduler.add("compass_mot", 10.0, self.compass_mot.update, budget_s=0.002)
         self.scheduler.add("params", CONTROL_RATE_HZ, self.param_service.update, budget_s=0.002)
         self.scheduler.add("telemetry", CONTROL_RATE_HZ, self.telemetry.update, budget_s=0.003)
 
