@@ -68,9 +68,11 @@ class Bench:
         self.pump()
 
     def pump(self) -> None:
-        """Let the vehicle read what the ground station sent."""
+        """Let the vehicle read what the ground station sent (all of it: the loop polls a backlog at once)."""
         time.sleep(0.002)
         self.router.poll()
+        while self.router.backlogged:
+            self.router.poll()
 
     def run(self, seconds: float, heading_rad: float = 0.0) -> None:
         """Feed sensors at 100 Hz (GPS 10 Hz, RC and battery 10 Hz) for ``seconds`` of sim time."""
