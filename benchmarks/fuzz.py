@@ -21,6 +21,7 @@ from __future__ import annotations
 import argparse
 import itertools
 import logging
+import os
 import random
 import re
 import statistics
@@ -127,11 +128,11 @@ def coverage_guided(runs: int, seed: int) -> dict | None:
         import atheris  # noqa: F401
     except ImportError:
         return None
-    with tempfile.TemporaryDirectory() as grown:
+    with tempfile.TemporaryDirectory() as grown, tempfile.TemporaryDirectory() as state:
         done = subprocess.run(
             [sys.executable, str(ROOT / "benchmarks" / "fuzz_coverage.py"), f"-runs={runs}", f"-seed={seed}",
              "-max_len=2048", "-print_final_stats=1", grown, str(CORPUS)],
-            capture_output=True, text=True, cwd=ROOT)
+            capture_output=True, text=True, cwd=ROOT, env={**os.environ, "MAVBOAT_FUZZ_STATE_DIR": state})
     output = done.stdout + done.stderr
     executed = re.search(r"stat::number_of_executed_units:\s*(\d+)", output)
     coverage = re.findall(r"cov: (\d+)", output)

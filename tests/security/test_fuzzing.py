@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import os
 import subprocess
 import sys
 
@@ -20,9 +21,11 @@ def test_random_campaign_of_hostile_frames_breaks_nothing(tmp_path):
 
 def test_coverage_guided_fuzzer_from_the_corpus_finds_nothing(tmp_path):
     pytest.importorskip("atheris")
+    (tmp_path / "grown").mkdir()
     done = subprocess.run(
         [sys.executable, str(ROOT / "benchmarks" / "fuzz_coverage.py"), "-runs=300", "-seed=16", "-max_len=2048",
-         str(tmp_path), str(fuzz.CORPUS)], capture_output=True, text=True, cwd=ROOT, timeout=120)
+         str(tmp_path / "grown"), str(fuzz.CORPUS)], capture_output=True, text=True, cwd=ROOT, timeout=120,
+        env={**os.environ, "MAVBOAT_FUZZ_STATE_DIR": str(tmp_path)})
     assert done.returncode == 0, done.stderr[-2000:]
     assert "Done 300 runs" in done.stderr
 
