@@ -149,7 +149,17 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--flood-s", type=float, default=10.0, help="seconds of each paced run (0: none)")
     parser.add_argument("--coverage-runs", type=int, default=20_000, help="coverage-guided inputs (0: none)")
     args = parser.parse_args(argv)
-    logging.getLogger("mavboat").setLevel(logging.CRITICAL + 1)  # the boat's thousands of refusals, unprinted
+    boat_logger = logging.getLogger("mavboat")
+    level = boat_logger.level
+    boat_logger.setLevel(logging.CRITICAL + 1)  # the boat's thousands of refusals, unprinted
+    try:
+        return _run(args)
+    finally:
+        boat_logger.setLevel(level)  # a caller in the same process (a test) gets its logs back
+
+
+def _run(args: argparse.Namespace) -> int:
+    """The three parts, printed as they finish; 1 when anything broke."""
     scratch = Path("/dev/shm") if Path("/dev/shm").is_dir() else None  # fsync is free there
     failed = False
     with tempfile.TemporaryDirectory(dir=scratch) as state:
