@@ -41,13 +41,13 @@ def saver(state_dir, ready_fd):
     registry.store = ParamStore(state_dir, atomic_write_bytes)
     store = MissionStore(state_dir)
     mission_pair = missions()
-    os.write(ready_fd, b"r")
     turn = 0
     while True:
         turn = 1 - turn
         problems = registry.set_many(SETS[turn])
         assert not problems
         store.save(MissionType.MISSION, mission_pair[turn])
+        os.write(ready_fd, b"s")  # one whole turn saved
 
 
 def kill_rounds(state_dir, rounds: int, seed: int) -> dict[str, int]:
@@ -64,10 +64,13 @@ def kill_rounds(state_dir, rounds: int, seed: int) -> dict[str, int]:
             finally:
                 os._exit(0)
         os.close(write_fd)
-        assert os.read(read_fd, 1) == b"r"
-        os.close(read_fd)
+        # Kill after a random number of whole turns (so either set may be the last complete one,
+        # however slow the disk), at a random moment of the turn after.
+        for _ in range(generator.randint(1, 4)):
+            assert os.read(read_fd, 1) == b"s"
         time.sleep(generator.uniform(0.0, 0.01))
         os.kill(pid, signal.SIGKILL)
+        os.close(read_fd)
         os.waitpid(pid, 0)
         registry = declared_params()
         problems = ParamStore(state_dir, atomic_write_bytes).load_into(registry)
