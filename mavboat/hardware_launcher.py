@@ -124,7 +124,9 @@ def wire(vehicle: Vehicle, backend: HardwareBackend) -> SerialLinks:
         if budget is not None:
             budget.on_radio_status(msg.txbuf, vehicle.clock.now_s())
 
-    vehicle.router.subscribe("RADIO_STATUS", on_radio_status)
+    # A SiK radio injects RADIO_STATUS itself, never signed: with a signing key it is still heard, and
+    # only ever slows the telemetry on its own link (a stranger could slow it, not steer the boat).
+    vehicle.router.subscribe("RADIO_STATUS", on_radio_status, unsigned=True)
     watches = [SerialLinkWatch(budget.endpoint, vehicle.status.send) for budget in budgets]
     return SerialLinks(budgets, watches)
 
