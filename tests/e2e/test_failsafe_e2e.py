@@ -30,7 +30,9 @@ HEARTBEAT_PERIOD_WALL_S = 1.0
 """MAVProxy's heartbeat period: the last one came up to this long (wall) before the kill."""
 FS_CHECK_SLACK_S = 0.3
 """The failsafe check runs at 10 Hz; plus the listener's delay."""
-HOMEWARD_S = 4.0
+HOMEWARD_S = 6.0
+"""Simulated time for the boat to turn for home and make 2 m on it (the speed set point ramps at
+SPEED_ACCEL, 0.5 m/s^2, so the first seconds after a turn are slow)."""
 ROVER_AUTO, ROVER_RTL = 10, 11
 
 
@@ -101,6 +103,8 @@ def test_link_loss_turns_the_boat_home_within_the_timeout(boat: Boat, tmp_path: 
                 if trial == 0:
                     proxy.send(f"wp load {WAYPOINTS_FILE}")
                     proxy.expect(r"Sent all 7 waypoints")
+                    # the estimator learns the gyro bias in the first still half second: no arming before
+                    boat.truth.wait_for(lambda s: s.time_s >= 2.0, boat.wall_s(10.0), "2 s of simulation")
                     proxy.send("arm throttle")
                     proxy.expect(r"\bARMED\b")
                 proxy.send("mode auto")
