@@ -35,6 +35,16 @@ _NOMINAL_IMU_DT_S = 0.01
 _MAX_IMU_DT_S = 0.2
 
 
+def imu_step_s(previous_s: float | None, time_s: float) -> float:
+    """Seconds since the previous IMU sample, in whole microseconds as the sensor stamps them (the
+    same step gives the same dt bit for bit, which lets a filter reuse its matrices); the nominal
+    10 ms for the first sample, a repeated or backward stamp, or a gap over 0.2 s."""
+    if previous_s is None:
+        return _NOMINAL_IMU_DT_S
+    dt = round((time_s - previous_s) * 1e6) * 1e-6
+    return dt if 0.0 < dt <= _MAX_IMU_DT_S else _NOMINAL_IMU_DT_S
+
+
 SEED_DECLINATION_RAD = math.radians(2.0)
 """The thesis' fixed declination (Italy), used whatever the place."""
 
@@ -139,13 +149,7 @@ class CompassGpsEstimator:
 
     def on_imu(self, sample: ImuSample) -> None:
         """Advance the attitude estimate by one IMU sample."""
-        dt = _NOMINAL_IMU_DT_S
-        if self._last_imu_time_s is not None:
-            # Whole microseconds, as the sensor stamps them: the same step gives the same dt bit
-            # for bit, which lets the filter reuse its matrices.
-            dt = round((sample.time_s - self._last_imu_time_s) * 1e6) * 1e-6
-            if not 0.0 < dt <= _MAX_IMU_DT_S:
-                dt = _NOMINAL_IMU_DT_S
+        dt = imu_step_s(self._last_imu_time_s, sample.time_s)
         self._last_imu_time_s = sample.time_s
         offset = self._mag_offset_t
         mag_x, mag_y, mag_z = sample.mag_t

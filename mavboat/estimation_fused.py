@@ -29,7 +29,7 @@ from estimators.position_velocity import (
     PositionVelocityTuning,
     horizontal_acceleration_ne,
 )
-from mavboat.estimation import MILLIGAUSS_TO_TESLA, EstimatorStatus
+from mavboat.estimation import MILLIGAUSS_TO_TESLA, EstimatorStatus, imu_step_s
 from mavboat.params import ParamRegistry, ParamSpec, ParamType
 from mavboat.state import BatteryState, GpsFix, ImuSample, NavState
 from mission.geodesy import LocalFrame
@@ -57,8 +57,6 @@ PARAMS = (
               "Ground speed above which the course over ground on straight runs corrects the heading; 0 = never"),
 )
 
-_NOMINAL_IMU_DT_S = 0.01
-_MAX_IMU_DT_S = 0.2
 _VELOCITY_SIGMA_M_S = 0.2
 """Doppler velocity noise assumed per axis (the receiver does not report it)."""
 _MIN_POSITION_SIGMA_M = 0.05
@@ -113,11 +111,7 @@ class FusedEstimator:
 
     def on_imu(self, sample: ImuSample) -> None:
         """Correct the compass, advance the attitude, hand the acceleration to the position filter."""
-        dt = _NOMINAL_IMU_DT_S
-        if self._last_imu_time_s is not None:
-            dt = round((sample.time_s - self._last_imu_time_s) * 1e6) * 1e-6
-            if not 0.0 < dt <= _MAX_IMU_DT_S:
-                dt = _NOMINAL_IMU_DT_S
+        dt = imu_step_s(self._last_imu_time_s, sample.time_s)
         self._last_imu_time_s = sample.time_s
         mag = self._correction.apply(sample.mag_t, self._current_a)
         position = self._position_filter
