@@ -76,7 +76,7 @@ def main(argv: list[str] | None = None) -> int:
     clean = transfers(LOSSLESS, args.baseline_transfers, args.items, retry, args.seed)
     lossy = transfers(LOSSY, args.transfers, args.items, retry, args.seed)
     print(f"mission transfers of {args.items} items, ground station retry {retry}")
-    print(f"  link: 50 ms each way, 10 ms jitter, 5760 B/s; lossy: 30 % lost each way, 10 % repeated, 10 % reordered")
+    print("  link: 50 ms each way, 10 ms jitter, 5760 B/s; lossy: 30 % lost each way, 10 % repeated, 10 % reordered")
     for name, run in (("lossless", clean), ("lossy", lossy)):
         print(f"  {name:8}  {run['count']:4d} uploads+downloads  failures {len(run['failures']):3d}  "
               f"upload {_mean(run['upload_s']):6.2f} s (max {max(run['upload_s'], default=0):6.2f})  "

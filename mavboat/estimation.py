@@ -35,6 +35,17 @@ _NOMINAL_IMU_DT_S = 0.01
 _MAX_IMU_DT_S = 0.2
 
 
+def nav_state_of(now_s: float, lat_deg: float, lon_deg: float, alt_m: float,
+                 vel_ned_m_s: tuple[float, float, float], attitude: AttitudeEstimate, position_ok: bool) -> NavState:
+    """A NavState from a position and velocity and an attitude estimate (rates with the bias removed)."""
+    return NavState(
+        time_s=now_s, lat_deg=lat_deg, lon_deg=lon_deg, alt_m=alt_m, vel_ned_m_s=vel_ned_m_s,
+        roll_rad=attitude.roll_rad, pitch_rad=attitude.pitch_rad, yaw_rad=attitude.yaw_rad,
+        rates_rad_s=(attitude.roll_rate_rad_s, attitude.pitch_rate_rad_s, attitude.yaw_rate_rad_s),
+        attitude_ok=attitude.healthy, position_ok=position_ok,
+    )
+
+
 def imu_step_s(previous_s: float | None, time_s: float) -> float:
     """Seconds since the previous IMU sample, in whole microseconds as the sensor stamps them (the
     same step gives the same dt bit for bit, which lets a filter reuse its matrices); the nominal
@@ -202,12 +213,7 @@ class CompassGpsEstimator:
         else:
             lat = lon = alt = math.nan
             vel = (0.0, 0.0, 0.0)
-        return NavState(
-            time_s=now_s, lat_deg=lat, lon_deg=lon, alt_m=alt, vel_ned_m_s=vel,
-            roll_rad=est.roll_rad, pitch_rad=est.pitch_rad, yaw_rad=est.yaw_rad,
-            rates_rad_s=(est.roll_rate_rad_s, est.pitch_rate_rad_s, est.yaw_rate_rad_s),
-            attitude_ok=est.healthy, position_ok=position_ok,
-        )
+        return nav_state_of(now_s, lat, lon, alt, vel, est, position_ok)
 
     def _load_offsets(self) -> None:
         self._mag_offset_t = tuple(self._params[f"COMPASS_OFS_{axis}"] * MILLIGAUSS_TO_TESLA for axis in "XYZ")

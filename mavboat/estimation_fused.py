@@ -29,7 +29,7 @@ from estimators.position_velocity import (
     PositionVelocityTuning,
     horizontal_acceleration_ne,
 )
-from mavboat.estimation import MILLIGAUSS_TO_TESLA, EstimatorStatus, imu_step_s
+from mavboat.estimation import MILLIGAUSS_TO_TESLA, EstimatorStatus, imu_step_s, nav_state_of
 from mavboat.params import ParamRegistry, ParamSpec, ParamType
 from mavboat.state import BatteryState, GpsFix, ImuSample, NavState
 from mission.geodesy import LocalFrame
@@ -205,12 +205,7 @@ class FusedEstimator:
         else:
             lat = lon = alt = math.nan
             vel = (0.0, 0.0, 0.0)
-        return NavState(
-            time_s=now_s, lat_deg=lat, lon_deg=lon, alt_m=alt, vel_ned_m_s=vel,
-            roll_rad=est.roll_rad, pitch_rad=est.pitch_rad, yaw_rad=est.yaw_rad,
-            rates_rad_s=(est.roll_rate_rad_s, est.pitch_rate_rad_s, est.yaw_rate_rad_s),
-            attitude_ok=est.healthy, position_ok=self.position_ok(now_s),
-        )
+        return nav_state_of(now_s, lat, lon, alt, vel, est, self.position_ok(now_s))
 
     def status(self, now_s: float) -> EstimatorStatus:
         """Health and variances for EKF_STATUS_REPORT."""

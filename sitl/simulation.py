@@ -7,7 +7,6 @@ current time are computed once when the time is reached; the getters only return
 """
 
 import math
-from dataclasses import dataclass
 from typing import NamedTuple
 
 import numpy as np
