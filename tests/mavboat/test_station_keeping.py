@@ -16,7 +16,7 @@ import pytest
 
 from mission.geodesy import GeoPoint, LocalFrame
 from mavboat.navigation.station import StationKeeper
-from mavboat.parameters import declared_params
+from tests.mavboat.test_station import params
 from mavboat.state import NavState
 
 TARGET = GeoPoint(43.936445, 11.465400)
@@ -27,14 +27,6 @@ def nav_at(north_m: float, east_m: float, yaw_rad: float, target: GeoPoint = TAR
     point = LocalFrame(target.lat_deg, target.lon_deg).to_latlon(north_m, east_m)
     return NavState(time_s, point.lat_deg, point.lon_deg, 0.0, (0.0, 0.0, 0.0), 0.0, 0.0, yaw_rad, (0.0, 0.0, 0.0),
                     True, True)
-
-
-def params(**values):
-    p = declared_params()
-    p.set("NAV_XTE_TC", 0.0)
-    for name, value in values.items():
-        p.set(name, value)
-    return p
 
 
 def keep(nav: NavState, target: GeoPoint = TARGET, p=None, keeper=None):
