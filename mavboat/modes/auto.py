@@ -1,7 +1,7 @@
 """AUTO: sail the mission (A-B-C-D with holds, DO_JUMP cycles, then home).
 
 The navigator is told the target after the current one, to begin its turn before a waypoint
-it passes through; a hold at a waypoint is kept with the bow turned towards the next leg.
+it passes through; a hold at a waypoint is kept on the next leg's line, the bow along it.
 """
 
 from __future__ import annotations
@@ -59,7 +59,7 @@ class AutoMode(Mode):
                 self._holding_seq = out.current_seq
                 self.station.reset()
                 if upcoming is not None and out.phase == Phase.HOLDING:
-                    self.station.prefer_heading(bearing_rad(leg.target, upcoming))  # face the next leg
+                    self.station.hold_along(bearing_rad(leg.target, upcoming))  # on the next leg's line
             if not self.ctx.helm.keeps_station_at_holds:
                 return DRIFT  # the seed stopped the motor and centred the rudder while waiting
             return self.station.setpoint(leg.target.lat_deg, leg.target.lon_deg, nav, self.ctx.params)

@@ -20,6 +20,15 @@ current (or the wind), with just the thrust that cancels it. The keeper has two 
   still carried ahead with the motor stopped), it turns round at once rather than drifting
   out to the radius first, and takes the opposite hold heading.
 
+A hold at a waypoint before the next leg is kept **on the next leg's line** (``hold_along``):
+the hold heading is that leg's direction and stays so (it does not turn into a current), the
+boat is given LINE_TURN_SPEED_M_S while its bow is more than LINE_TURN_RAD off the heading asked
+for (a forward-only boat needs water over its rudder to turn: with the motor stopped it turned
+about 20 deg of a 104 deg corner in a 5 s hold, and the leg began 80 deg off), and it does not turn
+round when it coasts past the spot along that line. So the hold ends with the boat on the
+next line, bow along it. Only beyond HOLD_REACH_SHARE of the radius does it return, and then
+keeps station as above.
+
 Positions are smoothed with the ground velocity as the navigator's are (NAV_XTE_TC). Used
 by LOITER, by RTL and GUIDED at their target, and by AUTO during a hold.
 """
@@ -56,6 +65,10 @@ AHEAD_HALF_ANGLE_RAD = math.radians(60.0)
 """Holding, a spot beyond LOIT_RADIUS but within this angle of the bow is reached by holding on."""
 HOLD_REACH_SHARE = 2.0
 """Beyond this share of LOIT_RADIUS the boat returns whatever the spot's bearing."""
+LINE_TURN_RAD = math.radians(20.0)
+"""Holding on a line, the bow this far off the heading asked for is still turning: it is given way..."""
+LINE_TURN_SPEED_M_S = 0.8
+"""... this speed (at most WP_SPEED): a turning circle of 2.6 m at 0.6 rad/s, a 104 deg corner in 3 s."""
 MAX_STEP_S = 0.5
 """Longest time step integrated at once (the first call after a pause integrates nothing)."""
 
@@ -77,22 +90,24 @@ class StationKeeper:
         """Forget the hold heading and whether it was returning (a new target)."""
         self.returning = False
         self.hold_heading_rad: float | None = None
+        self.line_rad: float | None = None
+        """The direction of the line held along (``hold_along``), or None."""
         self._target: tuple[float, float] | None = None
         self._last_time_s: float | None = None
         self._smoother.reset()
 
-    def prefer_heading(self, heading_rad: float) -> None:
-        """Hold with the bow towards ``heading_rad`` (the next leg's), until holding teaches otherwise."""
-        if not self.returning:
-            self.hold_heading_rad = heading_rad
+    def hold_along(self, heading_rad: float) -> None:
+        """Hold on the line through the spot along ``heading_rad`` (the next leg's), bow along it."""
+        self.line_rad = self.hold_heading_rad = heading_rad
+        self.returning = False
 
     def setpoint(self, target_lat_deg: float, target_lon_deg: float, nav: NavState, params: ParamRegistry) -> Setpoint:
         """Set point that keeps the boat at the target."""
         if self._target != (target_lat_deg, target_lon_deg):
-            preferred = self.hold_heading_rad if self._target is None else None
+            preferred = (self.hold_heading_rad, self.line_rad) if self._target is None else (None, None)
             self.reset()
             self._target = (target_lat_deg, target_lon_deg)
-            self.hold_heading_rad = preferred
+            self.hold_heading_rad, self.line_rad = preferred
         dt_s = 0.0 if self._last_time_s is None else min(MAX_STEP_S, max(0.0, nav.time_s - self._last_time_s))
         self._last_time_s = nav.time_s
         frame = LocalFrame(target_lat_deg, target_lon_deg)
@@ -107,6 +122,7 @@ class StationKeeper:
         elif self.returning and distance <= RETURN_SHARE * radius:
             self.returning = False
         if self.returning:
+            self.line_rad = None
             bearing = math.atan2(to_spot_e, to_spot_n)
             speed = min(float(params["WP_SPEED"]), gain * distance)
             heading_error = abs(wrap_pi(bearing - nav.yaw_rad))
@@ -116,9 +132,14 @@ class StationKeeper:
             self.hold_heading_rad = nav.yaw_rad
         ahead, starboard = spot_in_hold_frame(to_spot_n, to_spot_e, self.hold_heading_rad)
         heading = wrap_pi(self.hold_heading_rad + math.atan(starboard / float(params["NAV_LOS_DIST"])))
+        speed = min(float(params["WP_SPEED"]), gain * ahead)
+        if self.line_rad is not None:
+            if abs(wrap_pi(heading - nav.yaw_rad)) > LINE_TURN_RAD:
+                speed = max(speed, min(LINE_TURN_SPEED_M_S, float(params["WP_SPEED"])))
+            return Setpoint(heading_rad=heading, speed_m_s=speed)
         share = 1.0 - math.exp(-dt_s / float(params["LOIT_HOLD_TC"]))
         self.hold_heading_rad = wrap_pi(self.hold_heading_rad + share * wrap_pi(heading - self.hold_heading_rad))
-        return Setpoint(heading_rad=heading, speed_m_s=min(float(params["WP_SPEED"]), gain * ahead))
+        return Setpoint(heading_rad=heading, speed_m_s=speed)
 
     def _must_turn_round(self, to_spot_n: float, to_spot_e: float, distance: float, nav: NavState,
                          radius: float) -> bool:
@@ -128,6 +149,8 @@ class StationKeeper:
             return distance > radius
         if distance > HOLD_REACH_SHARE * radius:
             return True
+        if self.line_rad is not None:
+            return False  # along the next leg's line: coasting past the spot is on the way
         off_bow = abs(wrap_pi(math.atan2(to_spot_e, to_spot_n) - nav.yaw_rad))
         if distance > radius and off_bow > AHEAD_HALF_ANGLE_RAD:
             return True

@@ -7,7 +7,7 @@ import math
 import pytest
 
 from mission.geodesy import LocalFrame
-from mavboat.navigation.station import StationKeeper
+from mavboat.navigation.station import LINE_TURN_SPEED_M_S, StationKeeper
 from mavboat.parameters import declared_params
 from mavboat.state import NavState
 
@@ -90,11 +90,33 @@ def test_a_new_target_starts_afresh():
     assert not keeper.returning and keeper.hold_heading_rad == math.pi
 
 
-def test_a_hold_at_a_waypoint_can_start_with_the_bow_towards_the_next_leg():
-    """AUTO asks for the next leg's bearing at the start of a hold: the hold heading is it, and
-    the spot 0.2 m south of the boat is to starboard of an eastward bow: psi_d = 90 + atan(0.2 / 3)."""
+def test_a_hold_on_the_next_legs_line_steers_onto_it_and_gives_way_to_turn():
+    """AUTO holds a waypoint on the next leg's line: the bow north, the line east through a spot
+    0.2 m south: psi_d = 90 + atan(0.2 / 3) deg, 82 deg off the bow, so the boat is given
+    LINE_TURN_SPEED_M_S (a forward-only boat does not turn with the motor stopped)."""
     keeper, p = StationKeeper(), params()
-    keeper.prefer_heading(math.pi / 2)
+    keeper.hold_along(math.pi / 2)
     out = keeper.setpoint(*TARGET, nav_at(0.2, 0.0, yaw_rad=0.0), p)
     assert keeper.hold_heading_rad == math.pi / 2 and not keeper.returning
     assert out.heading_rad == pytest.approx(math.pi / 2 + math.atan(0.2 / 3.0), abs=1e-9)
+    assert out.speed_m_s == pytest.approx(LINE_TURN_SPEED_M_S)
+
+
+def test_on_the_line_past_the_spot_it_coasts_on_and_keeps_the_lines_heading():
+    """Bow east along the line, the spot 1.5 m astern, still making 0.5 m/s: the plain keeper would
+    turn round (carried off bow-first); on the next leg's line it stops the motor and coasts on,
+    the hold heading still the line's (it does not turn into a current)."""
+    keeper, p = StationKeeper(), params()
+    keeper.hold_along(math.pi / 2)
+    for step in range(5):
+        out = keeper.setpoint(*TARGET, nav_at(0.3, 1.5, yaw_rad=math.pi / 2, velocity=(0.0, 0.5), time_s=0.1 * step), p)
+    assert not keeper.returning and keeper.hold_heading_rad == math.pi / 2
+    assert out.speed_m_s == pytest.approx(-0.5 * 1.5)  # LOIT_SPEED_GAIN x ahead: motor stopped
+    assert out.heading_rad == pytest.approx(math.pi / 2 + math.atan(0.3 / 3.0), abs=1e-9)  # 0.3 m north: turn south
+
+
+def test_beyond_twice_the_radius_a_line_hold_returns_and_then_keeps_station_as_usual():
+    keeper, p = StationKeeper(), params()
+    keeper.hold_along(math.pi / 2)
+    keeper.setpoint(*TARGET, nav_at(0.0, 4.5, yaw_rad=math.pi / 2, velocity=(0.0, 0.3)), p)
+    assert keeper.returning and keeper.line_rad is None
