@@ -99,7 +99,58 @@ def build_parser() -> argparse.ArgumentParser:
     _add_log_commands(sub)
     _add_signing_command(sub)
     _add_run_command(sub)
+    _add_tune_command(sub)
     return parser
+
+
+# ---------------------------------------------------------------- tuning a hull (issue 14)
+def _add_tune_command(sub) -> None:
+    """The ``tune`` sub-command."""
+    tune = sub.add_parser("tune", help="sail a tuning run (--connect), or identify the hull from its log and "
+                                       "print the heading and speed gains it implies")
+    tune.add_argument("log", type=Path, nargs="?", metavar="LOG", help=_LOG_HELP)
+    tune.add_argument("--connect", default=None, metavar="URL",
+                      help="drive the tuning run on the boat at URL (e.g. udp:127.0.0.1:14550) in MANUAL instead")
+    tune.add_argument("--write", type=Path, nargs="?", const=Path(), default=None, metavar="FILE",
+                      help="save the parameters as a .param file for MAVProxy 'param load' or 'mavboat params load' "
+                           "(default: RUN/tune.param)")
+    tune.add_argument("--cruise-speed", type=float, default=None, metavar="M_S",
+                      help="CRUISE_SPEED the gains are derived for (default: the parameter's default)")
+
+
+def run_tune(args: argparse.Namespace) -> int:
+    """The ``tune`` sub-command."""
+    if (args.log is None) == (args.connect is None):
+        raise UsageError("tune: give either LOG (analyse a tuning run) or --connect URL (sail one)")
+    if args.connect is not None:
+        from mavboat.tuning.driver import TuningAborted, run_over_mavlink
+        from mavboat.tuning.plan import TuningPlan
+
+        try:
+            run_over_mavlink(args.connect, TuningPlan())
+        except TuningAborted as exc:
+            raise UsageError(str(exc)) from None
+        return 0
+    from mavboat.tuning.analysis import TuningError, tune_log
+    from mavboat.tuning.report import TUNE_FILE_NAME, format_report, write_param_file
+
+    if args.cruise_speed is not None and not 0.0 < args.cruise_speed < 10.0:
+        raise UsageError(f"--cruise-speed {args.cruise_speed}: must be a boat's speed in m/s")
+    try:
+        result = _read_log(lambda: tune_log(args.log, args.cruise_speed))
+    except TuningError as exc:
+        raise UsageError(str(exc)) from None
+    print(format_report(result), end="")
+    if args.write is not None:
+        from mavboat.logs.run_folder import find_run_files
+
+        path = args.write if args.write != Path() else find_run_files(args.log).folder / TUNE_FILE_NAME
+        try:
+            write_param_file(path, result)
+        except OSError as exc:
+            raise UsageError(f"--write {path}: {exc}") from None
+        print(f"parameters written to {path} (MAVProxy: param load {path.name})")
+    return 0
 
 
 # ---------------------------------------------------------------- the real boat (issue 15)
@@ -281,6 +332,8 @@ def main(argv: list[str] | None = None) -> int:
             return run_signing(args)
         if args.command == "run":
             return run_boat_command(args)
+        if args.command == "tune":
+            return run_tune(args)
     except UsageError as exc:
         print(f"mavboat: error: {exc}", file=sys.stderr)
         return 2
