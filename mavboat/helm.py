@@ -8,10 +8,13 @@ leg being followed is kept for NAV_CONTROLLER_OUTPUT and the state log.
 from __future__ import annotations
 
 import math
+from typing import Protocol, runtime_checkable
+
 from mission.geodesy import GeoPoint
 from mission.legs import Leg
 from mavboat.algorithms import Algorithms
 from mavboat.control.pid import PidTerms
+from mavboat.control.speed import SpeedConditions
 from mavboat.navigation.base import Guidance, Navigator, TurnPlanner
 from mavboat.navigation.station import DRIFT
 from mavboat.state import ActuatorCommand, Setpoint
@@ -22,6 +25,16 @@ CONTROL_RATE_HZ = 50.0
 at most once per sensor frame, so at SITL's default 50 ms lockstep frame they run at 20 Hz: the
 seed's PID period, and every command computed is one the simulator applies."""
 SERVO_CHANNELS = 16
+
+
+@runtime_checkable
+class KnowsWaterCurrent(Protocol):
+    """An estimator that learns the water current (mavboat's fused one)."""
+
+    @property
+    def water_current_ne_m_s(self) -> tuple[float, float] | None:
+        """The current (north, east, m/s), None until known."""
+        ...
 
 
 def _clamp(value: float, low: float) -> float:
@@ -98,7 +111,7 @@ class Helm:
         holding_speed = setpoint.speed_m_s is not None and nav is not None
         if holding_speed:
             self._at_rest = False
-            speed = controllers.speed.update(setpoint.speed_m_s, nav, dt, now_s)
+            speed = controllers.speed.update(setpoint.speed_m_s, nav, dt, now_s, self._speed_conditions(rudder))
             throttle, self.speed_terms = speed.throttle, speed.terms
         else:
             self.reset_controllers()
@@ -111,6 +124,14 @@ class Helm:
                 rudder=_clamp(rudder, -1.0), throttle=_clamp(throttle, 0.0),
                 servo_pwm_us=tuple(self.servo_pwm_us.get(ch, 0) for ch in range(1, SERVO_CHANNELS + 1)),
             )
+
+    def _speed_conditions(self, rudder: float) -> SpeedConditions:
+        """The current the estimator has learnt, the battery's voltage and ``rudder``, for the speed feed-forward."""
+        estimator = self._algorithms.estimator
+        battery = self._state.battery
+        return SpeedConditions(
+            current_ne_m_s=estimator.water_current_ne_m_s if isinstance(estimator, KnowsWaterCurrent) else None,
+            battery_voltage_v=battery.voltage_v if battery is not None else None, rudder=_clamp(rudder, -1.0))
 
     def reset_controllers(self) -> None:
         """Forget the controllers' integrators (a new mode, or nothing to hold)."""

@@ -2,14 +2,15 @@
 
 mavboat's controllers and the thesis' PIDs stand behind these two interfaces: the helm
 hands each the desired value, the navigation state, the time since the last control
-step and the vehicle time (the thesis' PIDs keep their own 50 ms sample clock).
+step and the vehicle time (the thesis' PIDs keep their own 50 ms sample clock); the speed
+controller also what is known of the water current and the battery voltage.
 """
 
 from __future__ import annotations
 
 from typing import Protocol
 
-from mavboat.control.speed import SpeedOutput
+from mavboat.control.speed import UNKNOWN_CONDITIONS, SpeedConditions, SpeedOutput
 from mavboat.control.steering import SteeringOutput
 from mavboat.state import NavState
 
@@ -33,6 +34,8 @@ class SpeedControl(Protocol):
         """Forget integrators and held samples."""
         ...
 
-    def update(self, desired_m_s: float, nav: NavState, dt_s: float, now_s: float) -> SpeedOutput:
-        """Throttle that makes good ``desired_m_s`` for the boat in ``nav``."""
+    def update(self, desired_m_s: float, nav: NavState, dt_s: float, now_s: float,
+               conditions: SpeedConditions = UNKNOWN_CONDITIONS) -> SpeedOutput:
+        """Throttle that makes good ``desired_m_s`` for the boat in ``nav`` (in the current and on
+        the battery of ``conditions``, for a controller that uses them)."""
         ...

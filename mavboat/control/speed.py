@@ -8,13 +8,26 @@ Default (NAV_TYPE 0), as ArduPilot's speed controller with what a slow boat need
 - feed-forward from the throttle-to-speed map, a straight line through
   (SPEED_THR_MIN %, 0) and (CRUISE_THROTTLE %, CRUISE_SPEED): the simulated catamaran's
   steady speed is within 2 % of such a line from 1.6 to 8 km/h (python -m sitl.identify);
+  the map is read at the speed through the water that makes the set speed over ground in
+  the current the navigator has learnt (``water_speed_for``), so a new leg starts with the
+  thrust its direction needs instead of the integral learning it again on each leg; and
+  at that speed times 1 + SPEED_TURN_FF x rudder^2 (rudder -1..1): a turn's drag, which
+  at full rudder left the boat 0.82 m/s of its 1.38 (python -m sitl.identify: the speed a
+  throttle gives in a steady turn is its straight speed over 1 + 0.6 rudder^2, within 10 %
+  from 10 deg to full rudder at 0.8 and 1.39 m/s);
+- the throttle is scaled by MOT_BAT_VOLT_MAX over the filtered battery voltage (clamped at
+  MOT_BAT_VOLT_MIN): the ESC's duty times the pack voltage drives the motor, so a sagging
+  pack is given the duty a full one needed (off when MOT_BAT_VOLT_MAX is 0 or no voltage is
+  known);
 - a demand of zero or less stops the motor, the integral kept for the next demand;
 - PI on the speed over ground along the bow (negative when the boat is pushed backwards,
   as it is when station keeping in a current), low-passed with SPEED_FILT; the integral
   grows only once the ramp has reached the demand, within SPEED_I_ERR of it and while the
-  throttle is not saturated in that direction, up to SPEED_IMAX: enough for a current from
-  ahead or a battery at 20 %. (Integrating the boat's lag behind the ramp overshot every
-  speed step by 10 %.) Unwinding towards zero is always allowed: a boat coasting into a
+  throttle is not saturated in that direction, the boat is not turning faster than
+  TURNING_RATE_RAD_S and not closing the error within CLOSING_HORIZON_S at its present
+  acceleration, up to SPEED_IMAX. (Integrating the boat's lag behind the ramp overshot
+  every speed step by 10 %; integrating the drag of a sharp turn out of a hold overshot the
+  leg after it by 20 %.) Unwinding towards zero is always allowed: a boat coasting into a
   hold faster than asked wound it negative, and frozen there it held the next leg 25 % slow.
 
 Seed (NAV_TYPE 1): the thesis' speed PID on GPS speed in km/h with output in servo units
@@ -44,6 +57,14 @@ PARAMS = (
     ParamSpec("SPEED_I_ERR", ParamType.REAL32, 0.3, 0.0, 5.0, "m/s", "The speed integral grows only within this error"),
     ParamSpec("SPEED_ACCEL", ParamType.REAL32, 0.5, 0.05, 10.0, "m/s/s", "Largest rate of change of the speed set point"),
     ParamSpec("SPEED_FILT", ParamType.REAL32, 0.3, 0.0, 5.0, "s", "Time constant of the speed measurement filter"),
+    # sitl.identify's steady turns: straight speed / turning speed = 1 + 0.54..0.62 rudder^2.
+    ParamSpec("SPEED_TURN_FF", ParamType.REAL32, 0.6, 0.0, 3.0, "",
+              "Turn drag feed-forward: the map is read at the speed times 1 + this x rudder^2"),
+    # A full 6S pack under a cruising load reads 25.1-25.2 V (sitl.identify), the map's voltage.
+    ParamSpec("MOT_BAT_VOLT_MAX", ParamType.REAL32, 25.2, 0.0, 60.0, "V",
+              "Battery voltage the throttle map was made at; 0 = no voltage compensation"),
+    ParamSpec("MOT_BAT_VOLT_MIN", ParamType.REAL32, 19.8, 0.0, 60.0, "V",
+              "Battery voltage below which the throttle is compensated no further"),
     ParamSpec("SEED_SPD_P", ParamType.REAL32, 5.0, 0.0, 100.0, "unit/(km/h)", "Seed speed PID: gain, ESC servo units per km/h"),
     ParamSpec("SEED_SPD_I", ParamType.REAL32, 0.0, 0.0, 100.0, "unit/km", "Seed speed PID: integral gain"),
     ParamSpec("SEED_SPD_D", ParamType.REAL32, 0.0, 0.0, 100.0, "unit*h/km", "Seed speed PID: derivative gain"),
@@ -53,7 +74,28 @@ PARAMS = (
 )
 
 KMH_PER_M_S = 3.6
+TURNING_RATE_RAD_S = 0.15
+"""A yaw rate beyond this (8.6 deg/s) is a turn: its drag is passing, not a model error to integrate."""
+CLOSING_HORIZON_S = 2.0
+"""A boat whose speed would close its error within this time at its present acceleration is
+still converging (lagging behind the ramp out of a hold): that error is not integrated."""
+VOLTAGE_FILTER_S = 2.0
+"""Time constant of the battery-voltage filter (the sag follows each throttle change at once)."""
 SEED_SERVO_RANGE = 90.0  # ESC servo value 90 (stopped) .. 180 (full), as in the thesis
+
+
+@dataclass(frozen=True)
+class SpeedConditions:
+    """What the feed-forward takes into account besides the speed: the water current
+    (north, east, m/s) and the battery's voltage (V), None where unknown, and this step's
+    rudder command (-1..1)."""
+
+    current_ne_m_s: tuple[float, float] | None = None
+    battery_voltage_v: float | None = None
+    rudder: float = 0.0
+
+
+UNKNOWN_CONDITIONS = SpeedConditions()
 
 
 @dataclass(frozen=True)
@@ -69,6 +111,26 @@ def map_throttle(speed_m_s: float, cruise_m_s: float, cruise_throttle: float, ze
     return zero_throttle + (cruise_throttle - zero_throttle) * speed_m_s / cruise_m_s
 
 
+def water_speed_for(ground_speed_m_s: float, heading_rad: float, current_ne_m_s: tuple[float, float]) -> float:
+    """Speed through the water along the bow that makes ``ground_speed_m_s`` over ground in the current.
+
+    The ground velocity is u b + c (b the bow's unit vector): |u b + c| = V gives
+    u = sqrt(V^2 - c_across^2) - c_along; a current across the bow stronger than V leaves
+    u = -c_along (as close as the boat can come).
+    """
+    north, east = current_ne_m_s
+    along = north * math.cos(heading_rad) + east * math.sin(heading_rad)
+    across = -north * math.sin(heading_rad) + east * math.cos(heading_rad)
+    return math.sqrt(max(0.0, ground_speed_m_s**2 - across**2)) - along
+
+
+def voltage_scale(voltage_v: float | None, reference_v: float, lowest_v: float) -> float:
+    """Throttle multiplier reference / voltage, the voltage clamped to [lowest, reference]; 1 when off or unknown."""
+    if reference_v <= 0.0 or voltage_v is None or not math.isfinite(voltage_v) or voltage_v <= 0.0:
+        return 1.0
+    return reference_v / max(min(lowest_v, reference_v), min(voltage_v, reference_v))
+
+
 def speed_along_bow(nav: NavState) -> float:
     """Speed over ground, negative when the ground velocity points behind the beam."""
     north, east = nav.vel_ned_m_s[0], nav.vel_ned_m_s[1]
@@ -82,6 +144,13 @@ def ramp_towards(current: float, target: float, max_rate: float, dt_s: float) ->
     return max(current - step, min(current + step, target))
 
 
+def low_pass(filtered: float | None, sample: float, dt_s: float, time_constant_s: float) -> float:
+    """First-order filter step from ``filtered`` towards ``sample`` (``sample`` itself at first or with no lag)."""
+    if filtered is None or time_constant_s <= 0.0:
+        return sample
+    return filtered + (1.0 - math.exp(-max(dt_s, 0.0) / time_constant_s)) * (sample - filtered)
+
+
 class SpeedController:
     """The default speed controller."""
 
@@ -90,32 +159,34 @@ class SpeedController:
         self._pid = Pid(self._gains(integrate=True))
         self.reset()
 
-    def _gains(self, integrate: bool) -> PidGains:
+    def _gains(self, integrate: bool, output_max: float = 1.0) -> PidGains:
         p = self._params
-        return PidGains(kp=p["SPEED_P"], ki=p["SPEED_I"] if integrate else 0.0, output_min=0.0, output_max=1.0,
-                        integral_limit=p["SPEED_IMAX"] / 100.0)
+        return PidGains(kp=p["SPEED_P"], ki=p["SPEED_I"] if integrate else 0.0, output_min=0.0,
+                        output_max=output_max, integral_limit=p["SPEED_IMAX"] / 100.0)
 
     def reset(self) -> None:
         self._pid.reset()
         self._setpoint_m_s: float | None = None
         self._speed_m_s: float | None = None
+        self._voltage_v: float | None = None
 
-    def update(self, desired_m_s: float, nav: NavState, dt_s: float, now_s: float) -> SpeedOutput:
-        """Throttle to make good ``desired_m_s``; a demand of zero or less stops the motor.
+    def update(self, desired_m_s: float, nav: NavState, dt_s: float, now_s: float,
+               conditions: SpeedConditions = UNKNOWN_CONDITIONS) -> SpeedOutput:
+        """Throttle to make good ``desired_m_s`` in ``conditions``; a demand of zero or less stops the motor.
 
-        The integral is kept while stopped (station keeping asks for less than nothing each time
-        the current has pushed it past the spot, and needs the same thrust a moment later); it
-        is forgotten on ``reset``.
+        The PID works in the throttle a pack at MOT_BAT_VOLT_MAX would need; the output is
+        that scaled to the measured voltage. The integral is kept while stopped (station
+        keeping asks for less than nothing each time the current has pushed it past the spot,
+        and needs the same thrust a moment later); it is forgotten on ``reset``.
         """
         p = self._params
-        measured = speed_along_bow(nav)
-        if self._speed_m_s is None:
-            self._speed_m_s = measured
-        else:
-            filter_s = float(p["SPEED_FILT"])
-            share = 1.0 if filter_s <= 0 else 1.0 - math.exp(-max(dt_s, 0.0) / filter_s)
-            self._speed_m_s += share * (measured - self._speed_m_s)
+        previous = self._speed_m_s
+        self._speed_m_s = low_pass(self._speed_m_s, speed_along_bow(nav), dt_s, float(p["SPEED_FILT"]))
         speed = self._speed_m_s
+        acceleration = (speed - previous) / dt_s if previous is not None and dt_s > 0 else 0.0
+        if conditions.battery_voltage_v is not None and math.isfinite(conditions.battery_voltage_v):
+            self._voltage_v = low_pass(self._voltage_v, conditions.battery_voltage_v, dt_s, VOLTAGE_FILTER_S)
+        scale = voltage_scale(self._voltage_v, float(p["MOT_BAT_VOLT_MAX"]), float(p["MOT_BAT_VOLT_MIN"]))
         if desired_m_s <= 0.0:
             self._setpoint_m_s = None
             terms = self._pid.update(0.0, speed, 0.0, setpoint=desired_m_s)
@@ -126,12 +197,18 @@ class SpeedController:
         setpoint = self._setpoint_m_s
         error = setpoint - speed
         ramping = abs(setpoint - desired_m_s) > 1e-9
+        turning = abs(nav.rates_rad_s[2]) > TURNING_RATE_RAD_S
         unwinding = error * self._pid.integral < 0.0
-        self._pid.gains = self._gains(integrate=unwinding or (not ramping and abs(error) <= float(p["SPEED_I_ERR"])))
-        feed_forward = map_throttle(setpoint, float(p["CRUISE_SPEED"]), p["CRUISE_THROTTLE"] / 100.0,
+        closing = error * acceleration > 0.0 and abs(acceleration) * CLOSING_HORIZON_S >= abs(error)
+        settled = not (ramping or turning or closing) and abs(error) <= float(p["SPEED_I_ERR"])
+        self._pid.gains = self._gains(integrate=unwinding or settled, output_max=1.0 / scale)
+        water_speed = (setpoint if conditions.current_ne_m_s is None
+                       else water_speed_for(setpoint, nav.yaw_rad, conditions.current_ne_m_s))
+        water_speed *= 1.0 + float(p["SPEED_TURN_FF"]) * conditions.rudder**2
+        feed_forward = map_throttle(water_speed, float(p["CRUISE_SPEED"]), p["CRUISE_THROTTLE"] / 100.0,
                                     p["SPEED_THR_MIN"] / 100.0)
         terms = self._pid.update(error, speed, dt_s, feed_forward, setpoint=setpoint)
-        return SpeedOutput(terms.output, terms)
+        return SpeedOutput(min(1.0, terms.output * scale), terms)
 
 
 class SeedSpeedPid:
@@ -155,8 +232,9 @@ class SeedSpeedPid:
         self._pid.reset()
         self._sample.reset()
 
-    def update(self, desired_m_s: float, nav: NavState, dt_s: float, now_s: float) -> SpeedOutput:
-        """Recompute every 50 ms on the GPS speed; between samples the last output holds."""
+    def update(self, desired_m_s: float, nav: NavState, dt_s: float, now_s: float,
+               conditions: SpeedConditions = UNKNOWN_CONDITIONS) -> SpeedOutput:
+        """Recompute every 50 ms on the GPS speed; between samples the last output holds (``conditions`` unused, as in the thesis)."""
         if not self._sample.due(now_s):
             return self._sample.held
         self._pid.gains = self._gains()

@@ -19,7 +19,7 @@ import math
 
 import pytest
 
-from mavboat.control.speed import SeedSpeedPid, SpeedController
+from mavboat.control.speed import SeedSpeedPid, SpeedConditions, SpeedController, voltage_scale, water_speed_for
 from mavboat.parameters import declared_params
 from mavboat.state import NavState
 
@@ -233,3 +233,90 @@ def test_the_seed_reset_forgets_the_speed_integral_and_the_held_sample():
     pid.reset()
     out = seed_drive(pid, 6 * KMH, 6 * KMH, 0.46)
     assert out.terms.i == 0.0 and out.throttle == 0.0
+
+
+# --- the feed-forward through the water, on the battery's voltage, in turns -----------------------
+
+def test_the_water_speed_for_a_ground_speed_in_a_current():
+    """Bow north making 1.39 m/s over ground: 0.3 m/s from ahead needs 1.69 through the water,
+    0.3 from astern 1.09, 0.3 across sqrt(1.39^2 - 0.3^2) = 1.3572; 2 m/s across leaves 0."""
+    assert water_speed_for(1.39, 0.0, (-0.3, 0.0)) == pytest.approx(1.69)
+    assert water_speed_for(1.39, 0.0, (0.3, 0.0)) == pytest.approx(1.09)
+    assert water_speed_for(1.39, 0.0, (0.0, 0.3)) == pytest.approx(1.3572, abs=1e-4)
+    assert water_speed_for(1.39, math.pi / 2, (0.0, -0.3)) == pytest.approx(1.69)
+    assert water_speed_for(1.0, 0.0, (0.0, 2.0)) == pytest.approx(0.0)
+
+
+def test_the_feed_forward_is_the_map_at_the_speed_through_the_water():
+    """At cruise over ground with 0.3 m/s from ahead the map is read at 1.97 m/s:
+    0.06 + 0.53 * 1.97 / 1.67; with no current known, at 1.67 (0.59)."""
+    c = SpeedController(declared_params())
+    ahead = SpeedConditions(current_ne_m_s=(-0.3, 0.0))
+    out = c.update(cruise(), moving(cruise()), 0.1, 0.0, ahead)
+    assert out.terms.ff == pytest.approx(0.06 + 0.53 * 1.97 / 1.67)
+    assert drive(SpeedController(declared_params()), cruise(), cruise(), 0.1).terms.ff == pytest.approx(0.59)
+
+
+def test_the_throttle_is_scaled_by_the_reference_over_the_battery_voltage():
+    """At cruise the map gives 0.59 for a 25.2 V pack: at 21.0 V, 0.59 * 25.2 / 21.0 = 0.708; below
+    MOT_BAT_VOLT_MIN (19.8 V) no further (0.751); no voltage known, or MOT_BAT_VOLT_MAX = 0: 0.59."""
+    def throttle(params, volts):
+        return SpeedController(params).update(cruise(), moving(cruise()), 0.1, 0.0,
+                                              SpeedConditions(battery_voltage_v=volts)).throttle
+    assert throttle(declared_params(), 21.0) == pytest.approx(0.59 * 25.2 / 21.0)
+    assert throttle(declared_params(), 15.0) == pytest.approx(0.59 * 25.2 / 19.8)
+    assert throttle(declared_params(), None) == pytest.approx(0.59)
+    assert throttle(params_with(MOT_BAT_VOLT_MAX=0.0), 21.0) == pytest.approx(0.59)
+    assert voltage_scale(26.0, 25.2, 19.8) == 1.0
+
+
+def test_the_battery_voltage_is_filtered():
+    """25.2 V, then one 0.1 s step at 20.2 V: the filter (2 s) has moved 5 * (1 - exp(-0.05)) = 0.2439 V."""
+    c = SpeedController(declared_params())
+    c.update(cruise(), moving(cruise()), 0.1, 0.0, SpeedConditions(battery_voltage_v=25.2))
+    out = c.update(cruise(), moving(cruise()), 0.1, 0.0, SpeedConditions(battery_voltage_v=20.2))
+    assert out.throttle == pytest.approx(0.59 * 25.2 / (25.2 - 5.0 * (1.0 - math.exp(-0.05))))
+
+
+def test_at_full_rudder_the_map_is_read_at_the_speed_times_one_plus_speed_turn_ff():
+    """Half rudder: 1.67 * (1 + 0.6 * 0.25) = 1.9205 m/s; full rudder: 1.67 * 1.6."""
+    def ff(rudder):
+        return SpeedController(declared_params()).update(cruise(), moving(cruise()), 0.1, 0.0,
+                                                         SpeedConditions(rudder=rudder)).terms.ff
+    assert ff(0.5) == pytest.approx(0.06 + 0.53 * 1.15)
+    assert ff(-1.0) == pytest.approx(0.06 + 0.53 * 1.6)
+
+
+def test_the_integral_does_not_grow_in_a_turn():
+    """Making 0.2 m/s less than cruise while turning at 0.2 rad/s (beyond 0.15): no integral."""
+    c = SpeedController(declared_params())
+    turning = moving(cruise() - 0.2)._replace(rates_rad_s=(0.0, 0.0, 0.2))
+    assert all(c.update(cruise(), turning, 1.0, 0.0).terms.i == 0.0 for _ in range(5))
+    assert c.update(cruise(), moving(cruise() - 0.2), 1.0, 0.0).terms.i == pytest.approx(0.3 * 0.2)
+
+
+def sail_from_rest(params, volts: float, pack_share: float, seconds: float = 40.0) -> list[float]:
+    """A boat whose steady speed is the map's at ``pack_share`` of the thrust voltage (a first-order
+    lag of 3 s), sailed from rest towards 1.39 m/s at 20 Hz; its speeds."""
+    c = SpeedController(params)
+    speed, speeds = 0.0, []
+    for _ in range(int(seconds * 20)):
+        throttle = c.update(1.39, moving(speed), 0.05, 0.0, SpeedConditions(battery_voltage_v=volts)).throttle
+        steady = max(0.0, (throttle * pack_share - 0.06) / 0.53 * 1.67)
+        speed += (steady - speed) * 0.05 / 3.0
+        speeds.append(speed)
+    return speeds
+
+
+def test_out_of_a_hold_no_overshoot_and_a_weak_pack_holds_the_speed_of_a_full_one():
+    """Full pack (25.2 V): never above 1.39 m/s by more than 0.5 %, within 1 % after 15 s. A pack at
+    20.2 V giving 20.2 / 25.2 of the thrust voltage: the same (the voltage scaling leaves the integral
+    nothing to learn). Without the scaling the weak pack lags 5 % behind at 8 s."""
+    full = sail_from_rest(declared_params(), 25.2, 1.0)
+    weak = sail_from_rest(declared_params(), 20.2, 20.2 / 25.2)
+    unscaled = sail_from_rest(params_with(MOT_BAT_VOLT_MAX=0.0), 20.2, 20.2 / 25.2)
+    for speeds in (full, weak):
+        assert max(speeds) <= 1.39 * 1.005
+        assert all(abs(s - 1.39) <= 0.01 * 1.39 for s in speeds[15 * 20:])
+    assert weak == pytest.approx(full, abs=1e-9)
+    assert unscaled[8 * 20] < 0.95 * full[8 * 20]
