@@ -29,7 +29,13 @@ density and bias walk (the vertical follows the gyro for seconds): 0.77 / 1.65 d
 surge taken out with the GPS acceleration: 0.61 / 1.06 deg; the late GPS acceleration met with
 the accelerometer sample of its own time: 0.32 / 0.84 deg. The yaw bias from the first still half
 second and the compass weighed by tan(dip) took the first turns' errors out (71 N: 22 deg
-peaks to 5). A full quaternion EKF would couple axes a boat never exercises (it stays within
+peaks to 5). At 71 N (dip 81 deg) that left 1.53 / 1.74 deg of heading error (seeds 1, 2),
+mostly from tilt errors of 0.3 deg times tan(dip): the heading with the true tilt in the compass,
+0.44 / 0.41 deg. An alignment while still (the accelerometer trusted to 0.3 deg until the roll
+and pitch biases are known to a bound scaled by the dip: ready at 0.8 s at 44 N, 2.2 s at 71 N)
+took the start's 4 deg out (0.88 / 1.39 deg); the accelerometer weighed at 2 deg rather than 6
+in motion, the surge and the turn being taken out, brought them to 0.70 / 0.76 deg (44 N 0.61
+to 0.48). A full quaternion EKF would couple axes a boat never exercises (it stays within
 a few degrees of level); these channels run in plain floats at the thesis' filters' cost
 (``benchmarks/estimation.py`` prints the ratio).
 """
@@ -47,6 +53,9 @@ from estimators.tilt_compass import accel_tilt_xyz
 GRAVITY_M_S2 = 9.80665
 _TILT_HISTORY = 100
 """Samples of accelerometer and angles kept to meet a late GPS acceleration (1 s at 100 Hz)."""
+_STILL_MAX_STRAY = 0.02
+"""A specific force this far from g (0.02 g, five times the accelerometer's noise): the
+boat is being accelerated, the alignment ends."""
 
 
 @dataclass(frozen=True)
@@ -79,13 +88,24 @@ class GyroAttitudeTuning:
         As ArduPilot calibrates its gyros at boot: if the yaw rate stays within
         ``still_rate_rad_s`` over the first ``still_averaging_s``, its mean starts the yaw bias,
         trusted to ``still_bias_sigma_rad_s`` (a floating boat rolls and pitches on a ripple but
-        hardly yaws); otherwise the compass finds it. Roll and pitch biases come from the
-        accelerometer within seconds.
+        hardly yaws); otherwise the compass finds it.
+    still_tilt_sigma_rad : float
+        Alignment: from the first sample while the boat stays still (the yaw rate within
+        ``still_rate_rad_s``, the specific force's length near g), nothing
+        but gravity moves the accelerometer, so its tilt is trusted to ``still_tilt_sigma_rad``
+        (its noise and a ripple's heel) and the roll and pitch gyro biases are learnt from it
+        in seconds rather than in the minutes the motion's tuning takes.
+    aligned_tilt_bias_std_rad_s : float
+        The alignment ends, and the estimate may become healthy, once the roll and pitch bias
+        standard deviations are within this at a dip of 60 deg, scaled by tan(60 deg) / tan(dip)
+        where the field dips more steeply (a tilt error misleads the compass by tan(dip) times
+        itself): about 0.6 s at 44 N, 2 s at 71 N. Motion ends it early (the estimate is then
+        healthy on the other criteria alone).
     """
 
     angle_noise_rad2_s: float = math.radians(0.03) ** 2
     bias_noise_rad2_s3: float = math.radians(0.02) ** 2
-    accel_tilt_sigma_rad: float = math.radians(6.0)
+    accel_tilt_sigma_rad: float = math.radians(2.0)
     accel_disturbance_scale: float = math.radians(60.0)
     mag_heading_sigma_rad: float = math.radians(6.0)
     course_sigma_rad: float = math.radians(4.0)
@@ -96,6 +116,8 @@ class GyroAttitudeTuning:
     still_averaging_s: float = 0.5
     still_rate_rad_s: float = math.radians(5.0)
     still_bias_sigma_rad_s: float = math.radians(0.1)
+    still_tilt_sigma_rad: float = math.radians(0.3)
+    aligned_tilt_bias_std_rad_s: float = math.radians(0.15)
 
 
 @dataclass(frozen=True)
@@ -183,11 +205,16 @@ class GyroAttitudeFilter:
         self._velocity_ne: tuple[float, float] | None = None
         self._accel_ne = (0.0, 0.0)
         self._accel_age_s = 0.0
-        self._tilt_history: deque[tuple[float, float, float, float, float, float]] = deque(maxlen=_TILT_HISTORY)
-        """(f_x, f_y, f_z centripetal-corrected, roll, pitch, heading) of the latest samples."""
+        self._tilt_history: deque[tuple[float, ...]] = deque(maxlen=_TILT_HISTORY)
+        """(f_x, f_y and f_z centripetal-corrected, the turn's part of a_x, roll, pitch, heading) of
+        the latest samples."""
         self._rates = (0.0, 0.0, 0.0)
         self._still_sum = [0.0, 0.0]
         """Yaw gyro and time summed while the boat has not turned since the start (None once done)."""
+        self._aligning = True
+        """Still since the start and the roll and pitch biases not yet learnt (see the tuning)."""
+        self._measured_dip_rad = 0.0
+        """The dip of the latest accepted compass sample, until the place is known."""
         self._last_estimate: AttitudeEstimate | None = None
         self.mag_rejections = 0
         """Compass samples refused by the field gate since the start."""
@@ -264,6 +291,8 @@ class GyroAttitudeFilter:
         cos_pitch = math.cos(pitch)
         cos_pitch = cos_pitch if abs(cos_pitch) > 1e-3 else 1e-3
         vertical_rate = q * sin_roll + r * cos_roll
+        if self._aligning:
+            self._aligning = self._still(f_x, f_y, f_z, vertical_rate / cos_pitch) and not self._tilt_biases_learnt()
         q_angle, q_bias = tuning.angle_noise_rad2_s, tuning.bias_noise_rad2_s3
         roll_ch.predict(p + vertical_rate * math.sin(pitch) / cos_pitch, dt_s, q_angle, q_bias)
         pitch_ch.predict(q * cos_roll - r * sin_roll, dt_s, q_angle, q_bias)
@@ -271,7 +300,10 @@ class GyroAttitudeFilter:
         heading_ch.angle = wrap_angle_rad(heading_ch.angle)
         self._rates = (p, q, r)
 
-        self._correct_tilt(f_x, f_y, f_z, p, q, r, heading_ch.angle, dt_s)
+        if self._aligning:
+            self._align_tilt(f_x, f_y, f_z)
+        else:
+            self._correct_tilt(f_x, f_y, f_z, p, q, r, heading_ch.angle, dt_s)
         mag_accepted = False
         if mag_t is not None and math.isfinite(sum(mag_t)):
             mag_accepted = self._correct_heading(mag_t, declination_rad)
@@ -291,27 +323,53 @@ class GyroAttitudeFilter:
             heading_ch.p01, heading_ch.p11 = 0.0, tuning.still_bias_sigma_rad_s ** 2
             self._still_sum = None
 
+    def _still(self, f_x: float, f_y: float, f_z: float, heading_rate: float) -> bool:
+        """Nothing but gravity on the accelerometer: not turning (the heading's rate, which a roll
+        on the waves does not move as it does the body's yaw rate), not accelerating (a steady
+        drift before the wind, or a steady run, leaves it a tilt sensor)."""
+        stray = abs(math.sqrt(f_x * f_x + f_y * f_y + f_z * f_z) - GRAVITY_M_S2) / GRAVITY_M_S2
+        return abs(heading_rate) <= self._tuning.still_rate_rad_s and stray <= _STILL_MAX_STRAY
+
+    def _tilt_biases_learnt(self) -> bool:
+        """Roll and pitch biases known to the alignment's bound at the dip where the boat is."""
+        dip = self._gate.inclination_rad if self._gate is not EARTH_WIDE_GATE else self._measured_dip_rad
+        steepness = math.tan(min(abs(dip), math.radians(89.0))) / math.tan(math.radians(60.0))
+        bound = self._tuning.aligned_tilt_bias_std_rad_s / max(1.0, steepness)
+        roll_ch, pitch_ch, _ = self._channels
+        return max(roll_ch.p11, pitch_ch.p11) <= bound * bound
+
+    def _align_tilt(self, f_x: float, f_y: float, f_z: float) -> None:
+        """Still: the accelerometer's tilt as it is, trusted to its noise."""
+        roll_ch, pitch_ch, _ = self._channels
+        measured_roll, measured_pitch = accel_tilt_xyz(f_x, f_y, f_z)
+        variance = self._tuning.still_tilt_sigma_rad ** 2
+        roll_ch.correct(wrap_angle_rad(measured_roll - roll_ch.angle), variance)
+        pitch_ch.correct(measured_pitch - pitch_ch.angle, variance)
+
     def _correct_tilt(self, f_x: float, f_y: float, f_z: float, p: float, q: float, r: float,
                       heading: float, dt_s: float) -> None:
         tuning = self._tuning
         roll_ch, pitch_ch, _ = self._channels
         velocity = self._velocity_ne
+        turn_x = 0.0
         if velocity is not None and self._heading_initialised:
             # f = a - g, a = dv/dt + omega x v in body axes: the turn's omega x v from the ground
-            # velocity now, the surge dv_x/dt from the GPS (late: met with the sample of its time)
+            # velocity now, the surge from the GPS (late: met with the sample of its time)
             cos_h, sin_h = math.cos(heading), math.sin(heading)
             v_x = velocity[0] * cos_h + velocity[1] * sin_h
             v_y = velocity[1] * cos_h - velocity[0] * sin_h
-            f_x += r * v_y
+            turn_x = r * v_y
             f_y -= r * v_x
             f_z -= p * v_y - q * v_x
         history = self._tilt_history
-        history.append((f_x, f_y, f_z, roll_ch.angle, pitch_ch.angle, heading))
+        history.append((f_x, f_y, f_z, turn_x, roll_ch.angle, pitch_ch.angle, heading))
         age_samples = round(self._accel_age_s / dt_s)
         if velocity is not None and self._heading_initialised and age_samples < len(history):
-            f_x, f_y, f_z, roll_then, pitch_then, heading_then = history[-1 - age_samples]
+            # the GPS acceleration along the bow is the whole of a_x (du/dt - r v_y): no turn term
+            f_x, f_y, f_z, _, roll_then, pitch_then, heading_then = history[-1 - age_samples]
             f_x -= self._accel_ne[0] * math.cos(heading_then) + self._accel_ne[1] * math.sin(heading_then)
         else:
+            f_x += turn_x
             roll_then, pitch_then = roll_ch.angle, pitch_ch.angle
         measured_roll, measured_pitch = accel_tilt_xyz(f_x, f_y, f_z)
         stray = abs(math.sqrt(f_x * f_x + f_y * f_y + f_z * f_z) - GRAVITY_M_S2) / GRAVITY_M_S2
@@ -333,6 +391,8 @@ class GyroAttitudeFilter:
             self.mag_rejections += 1
             return False
         measured = wrap_angle_rad(math.atan2(-level_y, level_x) + declination_rad)
+        if self._gate is EARTH_WIDE_GATE:
+            self._measured_dip_rad = math.atan2(level_z, math.hypot(level_x, level_y))
         if not self._heading_initialised:
             heading_ch.angle = measured
             self._heading_initialised = True
@@ -346,7 +406,7 @@ class GyroAttitudeFilter:
         roll_ch, pitch_ch, heading_ch = self._channels
         variances = (roll_ch.p00, pitch_ch.p00, heading_ch.p00)
         tuning = self._tuning
-        healthy = (self._heading_initialised and max(variances) <= tuning.max_healthy_angle_std_rad ** 2
+        healthy = (self._heading_initialised and not self._aligning and max(variances) <= tuning.max_healthy_angle_std_rad ** 2
                    and heading_ch.p11 <= tuning.max_healthy_bias_std_rad_s ** 2)
         p, q, r = self._rates
         estimate = AttitudeEstimate(roll_ch.angle, pitch_ch.angle, heading_ch.angle, p, q, r,

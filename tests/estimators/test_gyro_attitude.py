@@ -131,3 +131,39 @@ def test_the_velocity_slope_is_the_least_squares_rate():
     times = [0.0, 0.1, 0.2, 0.3, 0.4]
     assert velocity_slope(times, [(1.0 + 0.5 * t, -0.2 * t) for t in times]) == pytest.approx((0.5, -0.2))
     assert velocity_slope(times[:2], [(0.0, 0.0), (1.0, 1.0)]) == (0.0, 0.0)
+
+
+def align_at_rest(dip_deg: float, bias_deg_s=(0.3, -0.3, 0.2), duration_s: float = 6.0):
+    """A boat floating still on a ripple (roll 0.3 deg, pitch 0.2 deg) under a field of ``dip_deg``:
+    the first healthy time, s, and the roll and pitch bias errors then, deg/s."""
+    motion = wave_and_turn_motion(duration_s, 100.0, 0.3, [], math.radians(0.3), 1.0, math.radians(0.2), 1.0)
+    errors = research_errors(bias_deg_s)
+    accel, gyro, mag = imu_samples(motion, earth_field_ned(dip_rad=math.radians(dip_deg)), errors,
+                                   np.random.default_rng(5))
+    ahrs = GyroAttitudeFilter()
+    ahrs.expect_field(FieldGate(EARTH_FIELD_T, math.radians(dip_deg)))
+    for time_s, a, g, m in zip(motion.time_s, accel, gyro, mag):
+        est = ahrs.update(tuple(a), tuple(g), tuple(m), motion.dt_s, 0.0)
+        if est.healthy:
+            bias_error = np.degrees(np.array(est.gyro_bias_rad_s[:2]) - np.radians(bias_deg_s[:2]))
+            return float(time_s), bias_error
+    return math.inf, None
+
+
+@pytest.mark.parametrize("dip_deg", [60.0, 81.0])
+def test_at_rest_the_estimate_is_healthy_once_the_roll_and_pitch_biases_are_learnt(dip_deg):
+    """Still, the accelerometer is trusted as the tilt sensor it then is: the roll and pitch gyro
+    biases (0.3 deg/s, which at 81 deg of dip would mislead the compass by a few degrees within
+    seconds of a start) are found to within twice the alignment's bound (0.15 deg/s at 60 deg,
+    0.043 deg/s at 81 deg) before the estimate says it is healthy, within a second at 60 deg and
+    about two at 81 deg."""
+    healthy_at_s, bias_error = align_at_rest(dip_deg)
+    bound_deg_s = 0.15 / max(1.0, math.tan(math.radians(dip_deg)) / math.tan(math.radians(60.0)))
+    assert healthy_at_s < (1.2 if dip_deg == 60.0 else 3.0)
+    assert np.max(np.abs(bias_error)) < 2.0 * bound_deg_s
+
+
+def test_the_alignment_takes_longer_where_the_field_dips_more_steeply():
+    """The bound on the tilt biases is scaled by tan(60 deg) / tan(dip): 81 deg waits longer."""
+    assert align_at_rest(81.0)[0] > 1.5 * align_at_rest(60.0)[0]
+
