@@ -4,7 +4,9 @@ Uses only what the boat itself logs (commands, the estimator's yaw rate and velo
 real boat's log works as a simulated one's. Per yaw record: Nomoto K, T (and a dead time,
 and a yaw-rate offset for what the gyro bias estimate and rudder trim leave) by an
 output-error fit; per straight run after a throttle change: the speed's step response,
-whose final value is the steady speed. The steady speeds give the throttle map.
+whose final value is the steady speed. The steady speeds give the throttle map, made at
+the battery voltage of those runs (MOT_BAT_VOLT_MAX: the speed controller scales the
+throttle by it over the voltage it sees).
 """
 
 from __future__ import annotations
@@ -58,6 +60,8 @@ class SpeedPoint:
     time_constant_s: float
     r_squared: float
     duration_s: float
+    battery_voltage_v: float
+    """Median over the run (NaN: not logged)."""
 
 
 @dataclass(frozen=True)
@@ -87,10 +91,11 @@ def record_from_log(path: Path) -> TuningRecord:
     yaw = log.column("est_yaw_rad")
     north, east = log.column("est_vel_north_m_s"), log.column("est_vel_east_m_s")
     along = north * np.cos(yaw) + east * np.sin(yaw)
+    voltage = log.column("batt_voltage_v") if log.has("batt_voltage_v") else np.full(len(yaw), np.nan)
     return TuningRecord(time_s=log.column("time_s"), mode=log.column("mode"), armed=log.column("armed"),
                         rudder=log.column("out_rudder"), throttle=log.column("out_throttle"),
                         yaw_rate_rad_s=log.column("est_yaw_rate_rad_s"),
-                        speed_m_s=np.copysign(np.hypot(north, east), along))
+                        speed_m_s=np.copysign(np.hypot(north, east), along), battery_voltage_v=voltage)
 
 
 def fit_yaw(record: TuningRecord, segment: Segment, rudder_travel_rad: float) -> YawFit:
@@ -110,8 +115,11 @@ def fit_speed(record: TuningRecord, segment: Segment) -> SpeedPoint:
     rows = slice(segment.start, segment.stop)
     time_s = record.time_s[rows]
     fit = fit_first_order(time_s, np.ones(len(time_s)), record.speed_m_s[rows], 0, with_offset=False)
+    voltage = record.battery_voltage_v[rows]
+    voltage = voltage[np.isfinite(voltage)]
     return SpeedPoint(throttle=segment.throttle, speed_m_s=fit.gain, time_constant_s=fit.time_constant_s,
-                      r_squared=fit.r_squared, duration_s=float(time_s[-1] - time_s[0]))
+                      r_squared=fit.r_squared, duration_s=float(time_s[-1] - time_s[0]),
+                      battery_voltage_v=float(np.median(voltage)) if len(voltage) else float("nan"))
 
 
 def tune_record(record: TuningRecord, cruise_speed_m_s: float, source: Path = Path("-"),
@@ -151,7 +159,9 @@ def tune_record(record: TuningRecord, cruise_speed_m_s: float, source: Path = Pa
         throttle_map = fit_throttle_map([p.throttle for p in speed_points], [p.speed_m_s for p in speed_points])
     except ValueError as exc:
         raise TuningError(f"throttle map: {exc}") from None
-    gains = TunedParameters(heading_gains(gain, time_constant), throttle_map, cruise_speed_m_s)
+    voltages = [p.battery_voltage_v for p in speed_points if np.isfinite(p.battery_voltage_v)]
+    map_voltage = float(np.median(voltages)) if voltages else None
+    gains = TunedParameters(heading_gains(gain, time_constant), throttle_map, cruise_speed_m_s, map_voltage)
     return TuningResult(source, tuple(yaw_fits), tuple(speed_points), tuple(rejected), gain, time_constant, gains)
 
 

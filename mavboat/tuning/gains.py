@@ -54,16 +54,19 @@ class TunedParameters:
     heading: HeadingGains
     throttle_map: ThrottleMap
     cruise_speed_m_s: float
+    map_voltage_v: float | None = None
+    """The battery voltage the map was measured at (None: not logged)."""
 
     def params(self) -> dict[str, float]:
         """Parameter name -> value (percent for throttles, as the registry holds them)."""
+        voltage = {} if self.map_voltage_v is None else {"MOT_BAT_VOLT_MAX": round(self.map_voltage_v, 2)}
         return {
             "STR_ANG_P": round(self.heading.kp, 3), "STR_ANG_I": round(self.heading.ki, 3),
             "STR_RATE_D": round(self.heading.kd, 3), "STR_NOMOTO_K": round(self.heading.nomoto_k_per_s, 3),
             "CRUISE_SPEED": round(self.cruise_speed_m_s, 3),
             "CRUISE_THROTTLE": round(100.0 * self.throttle_map.throttle_for(self.cruise_speed_m_s), 1),
             "SPEED_THR_MIN": round(100.0 * self.throttle_map.zero_throttle, 1),
-        }
+        } | voltage
 
 
 def heading_gains(nomoto_k_per_s: float, time_constant_s: float, omega_n_rad_s: float = OMEGA_N_RAD_S,

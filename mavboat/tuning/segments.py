@@ -34,7 +34,7 @@ class TuningRecord:
     """The state log's columns the identification needs, as float arrays of one length.
 
     rudder and throttle are the commands (-1..1, 0..1), yaw rate in rad/s, speed the speed
-    over ground along the bow in m/s.
+    over ground along the bow in m/s, the battery's voltage in V (NaN where unknown).
     """
 
     time_s: np.ndarray
@@ -44,6 +44,7 @@ class TuningRecord:
     throttle: np.ndarray
     yaw_rate_rad_s: np.ndarray
     speed_m_s: np.ndarray
+    battery_voltage_v: np.ndarray
 
 
 @dataclass(frozen=True)

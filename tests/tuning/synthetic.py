@@ -29,7 +29,7 @@ def steady_speed(throttle: float) -> float:
 
 
 def synthetic_record(plan: TuningPlan = TuningPlan(), yaw_noise: float = 0.01, speed_noise: float = 0.05,
-                     seed: int = 0, lead_s: float = 5.0) -> TuningRecord:
+                     seed: int = 0, lead_s: float = 5.0, voltage_v: float = math.nan) -> TuningRecord:
     """The plan sailed by the made-up hull; ``lead_s`` of disarmed HOLD before it starts."""
     rng = np.random.default_rng(seed)
     holds = schedule(plan)
@@ -54,4 +54,5 @@ def synthetic_record(plan: TuningPlan = TuningPlan(), yaw_noise: float = 0.01, s
     mode = np.where(armed > 0, int(ModeNumber.MANUAL), int(ModeNumber.HOLD)).astype(float)
     return TuningRecord(time_s=time_s, mode=mode, armed=armed, rudder=rudder, throttle=throttle,
                         yaw_rate_rad_s=rate + rng.normal(0.0, yaw_noise, count),
-                        speed_m_s=speed + rng.normal(0.0, speed_noise, count))
+                        speed_m_s=speed + rng.normal(0.0, speed_noise, count),
+                        battery_voltage_v=np.full(count, voltage_v) - 0.2 * throttle)

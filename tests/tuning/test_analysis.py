@@ -17,7 +17,7 @@ from tests.tuning.synthetic import K_PER_U, SPEED_PER_THROTTLE, T_TIMES_U, ZERO_
 
 CRUISE = 1.67
 NEEDED = ("time_s", "mode", "armed", "out_rudder", "out_throttle", "est_yaw_rate_rad_s", "est_vel_north_m_s",
-          "est_vel_east_m_s", "est_yaw_rad")
+          "est_vel_east_m_s", "est_yaw_rad", "batt_voltage_v")
 
 
 def test_the_made_up_hull_is_recovered():
@@ -32,10 +32,17 @@ def test_the_made_up_hull_is_recovered():
     params = result.gains.params()
     assert params["SPEED_THR_MIN"] == pytest.approx(100 * ZERO_THROTTLE, abs=0.5)
     assert params["CRUISE_THROTTLE"] == pytest.approx(100 * (ZERO_THROTTLE + CRUISE / SPEED_PER_THROTTLE), abs=0.5)
+    assert "MOT_BAT_VOLT_MAX" not in params  # no voltage in the log: the map's voltage is unknown
     expected = heading_gains(K_PER_U * CRUISE, T_TIMES_U / CRUISE)
     assert result.cruise_gain_per_s == pytest.approx(K_PER_U * CRUISE, rel=0.05)
     assert params["STR_ANG_P"] == pytest.approx(expected.kp, rel=0.15)
     assert params["STR_RATE_D"] == pytest.approx(expected.kd, abs=0.03)
+
+
+def test_the_map_is_made_at_the_voltage_of_the_straight_runs():
+    """The made-up pack sags 0.2 V per unit of throttle: the median over the runs at 20..80 % is 0.1 V below."""
+    params = tune_record(synthetic_record(voltage_v=24.0), CRUISE).gains.params()
+    assert params["MOT_BAT_VOLT_MAX"] == pytest.approx(23.9)
 
 
 def test_a_yaw_record_drowned_in_noise_is_rejected_with_its_reason():
@@ -50,7 +57,7 @@ def write_state_log(folder, record) -> None:
     values = {"time_s": record.time_s, "mode": record.mode, "armed": record.armed, "out_rudder": record.rudder,
               "out_throttle": record.throttle, "est_yaw_rate_rad_s": record.yaw_rate_rad_s,
               "est_vel_north_m_s": record.speed_m_s, "est_vel_east_m_s": np.zeros(len(record.time_s)),
-              "est_yaw_rad": np.zeros(len(record.time_s))}
+              "est_yaw_rad": np.zeros(len(record.time_s)), "batt_voltage_v": record.battery_voltage_v}
     writer = StateLogWriter(folder, columns, {"test": "tune"})
     for row in zip(*(values[c.name] for c in columns)):
         writer.append(list(row))
@@ -60,14 +67,14 @@ def write_state_log(folder, record) -> None:
 def test_the_command_prints_and_writes_a_param_file_atomically(tmp_path, capsys, monkeypatch):
     run = tmp_path / "run"
     run.mkdir()
-    write_state_log(run, synthetic_record())
+    write_state_log(run, synthetic_record(voltage_v=25.0))
     assert cli.main(["tune", str(run), "--write"]) == 0
     printed = capsys.readouterr().out
     assert "3 records" in printed and "7 straight runs" in printed and "STR_ANG_P" in printed
     values, problems = parse_param_text((run / "tune.param").read_text(), "tune.param")
     assert problems == []
     assert set(values) == {"STR_ANG_P", "STR_ANG_I", "STR_RATE_D", "STR_NOMOTO_K", "CRUISE_SPEED",
-                           "CRUISE_THROTTLE", "SPEED_THR_MIN"}
+                           "CRUISE_THROTTLE", "SPEED_THR_MIN", "MOT_BAT_VOLT_MAX"}
     assert values["CRUISE_THROTTLE"] == pytest.approx(100 * (ZERO_THROTTLE + CRUISE / SPEED_PER_THROTTLE), abs=0.5)
     # A crash while writing (here: the rename fails) leaves the old file whole and no temporary behind.
     target = tmp_path / "mine.param"
