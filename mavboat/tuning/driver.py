@@ -101,17 +101,28 @@ def run_over_mavlink(url: str, plan: TuningPlan, say: Callable[[str], None] = pr
 
     link = mavutil.mavlink_connection(url, source_system=255, source_component=190, dialect=DIALECT)
     try:
-        heartbeat = link.wait_heartbeat(timeout=10)
-        if heartbeat is None:
+        target = _vehicle_system(link, 10.0)
+        if target is None:
             raise TuningAborted(f"{url}: no heartbeat from a vehicle within 10 s")
-        driver = TuningDriver(plan, link.target_system)
+        link.target_system = target
+        driver = TuningDriver(plan, target)
         for message in driver.start_messages():
             link.mav.send(message)
         say(f"MANUAL: the run takes {driver.duration_s:.0f} s in straight lines; arm the boat to start")
         _wait_armed(link, arm_timeout_s)
-        return _fly(link, driver, say)
+        return fly(link, driver, say)
     finally:
         link.close()
+
+
+def _vehicle_system(link, timeout_s: float) -> int | None:
+    """The system id of the first vehicle heard (another ground station's heartbeat is not one)."""
+    deadline = time.monotonic() + timeout_s
+    while time.monotonic() < deadline:
+        heartbeat = link.recv_match(type="HEARTBEAT", blocking=True, timeout=1.0)
+        if heartbeat is not None and heartbeat.type != mavlink.MAV_TYPE_GCS:
+            return heartbeat.get_srcSystem()
+    return None
 
 
 def _wait_armed(link, timeout_s: float) -> None:
@@ -127,7 +138,8 @@ def _armed(heartbeat) -> bool:
     return bool(heartbeat.base_mode & mavlink.MAV_MODE_FLAG_SAFETY_ARMED)
 
 
-def _fly(link, driver: TuningDriver, say: Callable[[str], None]) -> float:
+def fly(link, driver: TuningDriver, say: Callable[[str], None]) -> float:
+    """Send the plan's sticks in real time on ``link`` until done; stop messages however it ends."""
     start = time.monotonic()
     last_heartbeat = start
     try:
@@ -139,7 +151,7 @@ def _fly(link, driver: TuningDriver, say: Callable[[str], None]) -> float:
             if heartbeat is not None and heartbeat.get_srcSystem() == link.target_system:
                 last_heartbeat = now
                 if heartbeat.custom_mode != ModeNumber.MANUAL or not _armed(heartbeat):
-                    raise TuningAborted("the pilot changed mode or disarmed: tuning run stopped")
+                    raise TuningAborted("the boat left MANUAL or was disarmed: tuning run stopped")
             if now - last_heartbeat > 3.0:
                 raise TuningAborted("no heartbeat from the boat for 3 s: tuning run stopped")
         say(f"tuning run done in {time.monotonic() - start:.0f} s; analyse its log with 'mavboat tune LOG'")

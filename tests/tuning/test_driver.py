@@ -2,9 +2,11 @@
 
 import math
 
+import pytest
+
 from mavboat.modes.base import ModeNumber
 from mavboat.mavlink import mavlink
-from mavboat.tuning.driver import REFRESH_S, TuningDriver, stick_pwm
+from mavboat.tuning.driver import REFRESH_S, TuningAborted, TuningDriver, fly, stick_pwm
 from mavboat.tuning.plan import TuningPlan, command_at, duration_s, schedule
 
 
@@ -41,3 +43,37 @@ def test_overrides_are_sent_on_a_change_and_refreshed():
     assert (stop[1].chan1_raw, stop[1].chan3_raw) == (0, 0)  # released
     assert stop[-1].param2 == ModeNumber.HOLD
     assert not driver.finished(driver.duration_s - 0.1) and driver.finished(driver.duration_s)
+
+
+class FakeLink:
+    """A pymavlink connection that hears the given heartbeats and keeps what is sent."""
+
+    def __init__(self, heartbeats):
+        self.target_system = 1
+        self.heartbeats = list(heartbeats)
+        self.sent = []
+        self.mav = self
+
+    def send(self, message):
+        self.sent.append(message)
+
+    def recv_match(self, type, blocking, timeout):
+        return self.heartbeats.pop(0) if self.heartbeats else None
+
+
+def heartbeat(mode: ModeNumber, armed: bool):
+    message = mavlink.MAVLink_heartbeat_message(
+        mavlink.MAV_TYPE_SURFACE_BOAT, mavlink.MAV_AUTOPILOT_ARDUPILOTMEGA,
+        mavlink.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED | (mavlink.MAV_MODE_FLAG_SAFETY_ARMED if armed else 0),
+        int(mode), mavlink.MAV_STATE_ACTIVE, 3)
+    message._header = mavlink.MAVLink_header(0, srcSystem=1)
+    return message
+
+
+def test_the_pilot_taking_the_boat_back_stops_the_run_and_releases_the_sticks():
+    link = FakeLink([heartbeat(ModeNumber.MANUAL, True), heartbeat(ModeNumber.HOLD, True)])
+    with pytest.raises(TuningAborted, match="left MANUAL"):
+        fly(link, TuningDriver(TuningPlan()), say=lambda text: None)
+    assert [m.get_type() for m in link.sent][-3:] == ["RC_CHANNELS_OVERRIDE", "RC_CHANNELS_OVERRIDE", "COMMAND_LONG"]
+    assert (link.sent[-2].chan1_raw, link.sent[-2].chan3_raw) == (0, 0)
+    assert link.sent[-1].param2 == ModeNumber.HOLD
