@@ -59,6 +59,8 @@ class Helm:
         """Time since the last control step, as guidance integrates it."""
         self._last_control_s: float | None = None
         self._at_rest = True
+        self._water_current: tuple[object, tuple[float, float]] | None = None
+        """(estimator, the last current it told): kept while it tells none."""
 
     @property
     def navigator(self) -> Navigator:
@@ -126,11 +128,20 @@ class Helm:
             )
 
     def _speed_conditions(self, rudder: float) -> SpeedConditions:
-        """The current the estimator has learnt, the battery's voltage and ``rudder``, for the speed feed-forward."""
+        """The current the estimator has told last, the battery's voltage and ``rudder``, for the speed feed-forward.
+
+        The fused estimator tells the current only while its fixes on spread headings count
+        (120 s); on a mission of short legs it falls silent between, the current unchanged.
+        """
         estimator = self._algorithms.estimator
+        current = estimator.water_current_ne_m_s if isinstance(estimator, KnowsWaterCurrent) else None
+        if current is not None:
+            self._water_current = (estimator, current)
+        elif self._water_current is not None and self._water_current[0] is not estimator:
+            self._water_current = None
         battery = self._state.battery
         return SpeedConditions(
-            current_ne_m_s=estimator.water_current_ne_m_s if isinstance(estimator, KnowsWaterCurrent) else None,
+            current_ne_m_s=self._water_current[1] if self._water_current is not None else None,
             battery_voltage_v=battery.voltage_v if battery is not None else None, rudder=_clamp(rudder, -1.0))
 
     def reset_controllers(self) -> None:

@@ -19,9 +19,14 @@ import math
 
 import pytest
 
+from mission.wpl import parse_wpl
+from mavboat.closed_loop import ClosedLoop
 from mavboat.control.speed import SeedSpeedPid, SpeedConditions, SpeedController, voltage_scale, water_speed_for
+from mavboat.modes import ModeNumber
 from mavboat.parameters import declared_params
 from mavboat.state import NavState
+from sitl.scenario import parse_scenario
+from tests.mavboat.test_guidance_closed_loop import eastward_leg_mission
 
 KMH = 1 / 3.6  # m/s per km/h
 
@@ -320,3 +325,34 @@ def test_out_of_a_hold_no_overshoot_and_a_weak_pack_holds_the_speed_of_a_full_on
         assert all(abs(s - 1.39) <= 0.01 * 1.39 for s in speeds[15 * 20:])
     assert weak == pytest.approx(full, abs=1e-9)
     assert unscaled[8 * 20] < 0.95 * full[8 * 20]
+
+
+def test_in_the_closed_loop_a_pack_at_20_percent_sails_as_a_full_one(tmp_path):
+    """40 m east at 1.39 m/s from rest, calm water, RTK, the pack at 20 % (22.3 V under load): from 5 s
+    on the true speed is within 2 % RMS of the set speed and the speed integral stays within 0.02, the
+    voltage scaling giving the thrust a full pack's map would (without it the integral has to carry
+    0.06 and the boat makes 1.30 m/s at 5 s: the figures of the same run with MOT_BAT_VOLT_MAX = 0)."""
+    scenario = parse_scenario({"gps": {"fix_type": 6}, "battery": {"initial_charge": 0.2}})
+    loop = ClosedLoop(tmp_path, scenario=scenario, params={"WP_SPEED": 1.39})
+    try:
+        loop.wait_ready()
+        loop.arm()
+        loop.vehicle.mission_service.replace(parse_wpl(eastward_leg_mission(40.0)).mission)
+        assert loop.vehicle.modes.set_mode(ModeNumber.AUTO, "test") is None
+        start = loop.sim.time_s
+        rows = []
+
+        def observe(l: ClosedLoop) -> None:
+            truth, terms = l.sim.truth(), l.vehicle.helm.speed_terms
+            if l.sim.time_s - start >= 5.0 and terms is not None:
+                rows.append((math.hypot(truth.vel_ned_m_s[0], truth.vel_ned_m_s[1]), terms.i))
+
+        loop.observers.append(observe)
+        loop.run(25.0, until=lambda l: l.vehicle.state.mode.number != ModeNumber.AUTO)
+        assert loop.vehicle.state.battery.voltage_v < 22.5
+        speeds, integrals = zip(*rows)
+        assert len(speeds) > 1000
+        assert math.sqrt(sum((s / 1.39 - 1.0) ** 2 for s in speeds) / len(speeds)) <= 0.02
+        assert max(abs(i) for i in integrals) <= 0.02
+    finally:
+        loop.close()
