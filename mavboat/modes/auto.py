@@ -10,7 +10,8 @@ from mission.errors import MissionError
 from mission.geodesy import GeoPoint, bearing_rad
 from mission.sequencer import Phase
 from mavboat.modes.base import Mode, ModeContext, ModeNumber
-from mavboat.navigation.station import DRIFT, StationKeeper
+from mavboat.navigation.base import TurnPlanner
+from mavboat.navigation.station import DRIFT, LINE_CREEP_SPEED_M_S, StationKeeper
 from mavboat.state import Setpoint
 
 
@@ -59,9 +60,15 @@ class AutoMode(Mode):
                 self._holding_seq = out.current_seq
                 self.station.reset()
                 if upcoming is not None and out.phase == Phase.HOLDING:
-                    self.station.hold_along(bearing_rad(leg.target, upcoming))  # on the next leg's line
+                    self._hold_on_next_line(bearing_rad(leg.target, upcoming))
             if not self.ctx.helm.keeps_station_at_holds:
                 return DRIFT  # the seed stopped the motor and centred the rudder while waiting
             return self.station.setpoint(leg.target.lat_deg, leg.target.lon_deg, nav, self.ctx.params)
         guidance = self.ctx.helm.guide(leg, upcoming)
         return Setpoint(heading_rad=guidance.heading_rad, speed_m_s=guidance.speed_m_s)
+
+    def _hold_on_next_line(self, path_rad: float) -> None:
+        """Keep the hold on the next leg's line, crabbed as the navigator's current model asks."""
+        navigator = self.ctx.helm.navigator
+        crab = navigator.crab_for(path_rad, LINE_CREEP_SPEED_M_S) if isinstance(navigator, TurnPlanner) else 0.0
+        self.station.hold_along(path_rad, crab)

@@ -44,3 +44,7 @@ class TurnPlanner(Protocol):
     def plan_turn(self, upcoming: GeoPoint | None) -> None:
         """The target after the current leg's, or None when there is none or it is unknown."""
         ...
+
+    def crab_for(self, path_rad: float, speed_m_s: float) -> float:
+        """Crab angle (course minus heading, rad) a course of ``path_rad`` at ``speed_m_s`` needs."""
+        ...

@@ -21,8 +21,10 @@ line in a current on a small, slow boat:
   course, and the integral is left only the remainder;
 - the position fed to the law is smoothed (``PositionSmoother``): predicted from the ground
   velocity (Doppler, 0.07 m/s noise) and pulled towards each new fix with the time constant
-  NAV_XTE_TC, so the 0.3 m white noise of a standalone GPS does not reach the rudder as a
-  6 deg heading jitter.
+  NAV_XTE_TC, so what noise the position estimate leaves does not reach the rudder as heading
+  jitter. The fused estimate is smooth already: 1 s keeps the rudder activity of the 3 s used
+  on raw fixes (0.15 full travels/s on the diamond) and halves the lag (steady cross-track
+  0.14 -> 0.11 m); with none the rudder works 25 % more.
 
 Turns at a waypoint passed without a hold are planned when the mode gives the next target
 (``plan_turn``): R tan(theta / 2) before the waypoint (R = NAV_TURN_RADIUS, theta the change of
@@ -30,6 +32,11 @@ path angle, planned as at most 120 deg; at most half of either leg) the boat is 
 the next leg's line already, so that it rounds the corner on a circle of about R instead of
 overshooting the next leg by its turning circle, and the waypoint counts as reached there
 (as well as within its radius or past its finish line).
+
+The crab angle is the one for the speed being made: the slower speed planned before a hold,
+or, getting under way, at least CRAB_MIN_SPEED_SHARE of the leg speed (a slow boat needs more
+crab for the same current); ``crab_for`` gives it for any course and speed (AUTO's hold on the
+next leg's line asks it for its creep speed).
 
 Speed is the leg's, ramped down over NAV_SLOW_DIST before a point with a hold, and reduced
 while the heading is far from the one asked for (a sharp turn out of a hold): at 90 deg of
@@ -65,7 +72,7 @@ PARAMS = (
               "Limit of the integral cross-track state"),
     ParamSpec("NAV_CRAB_TC", ParamType.REAL32, 4.0, 0.0, 30.0, "s",
               "Time constant of the crab-angle residual filter; 0 = no crab compensation (nor current model)"),
-    ParamSpec("NAV_XTE_TC", ParamType.REAL32, 3.0, 0.0, 10.0, "s",
+    ParamSpec("NAV_XTE_TC", ParamType.REAL32, 1.0, 0.0, 10.0, "s",
               "Time constant pulling the smoothed guidance position to each new fix; 0 = raw fixes"),
     ParamSpec("NAV_TURN_RADIUS", ParamType.REAL32, 1.5, 0.0, 50.0, "m",
               "Turn radius planned at a waypoint passed without a hold (0 = turn at the waypoint)"),
@@ -160,6 +167,10 @@ class LineOfSightNavigator:
         path = math.atan2(target_e, target_n)
         return (target_n - north_m) * math.cos(path) + (target_e - east_m) * math.sin(path) <= turn_start
 
+    def crab_for(self, path_rad: float, speed_m_s: float) -> float:
+        """The crab angle (course minus heading) a course of ``path_rad`` at ``speed_m_s`` needs now."""
+        return crab_for_path(self.current.current_ne, path_rad, speed_m_s) + self.crab_residual_rad
+
     def plan_turn(self, upcoming: GeoPoint | None) -> None:
         """The target after this leg's (the mode gives it before each guidance step)."""
         self._upcoming = upcoming
@@ -178,7 +189,9 @@ class LineOfSightNavigator:
             return Guidance(bearing, self._speed(leg, distance_m, 0.0), distance_m, 0.0, bearing)
         cross_track = -north_m * math.sin(self._path_rad) + east_m * math.cos(self._path_rad)
         self._learn_crab(leg, nav, dt_s)
-        self.crab_rad = crab_for_path(self.current.current_ne, self._path_rad, leg.speed_m_s) + self.crab_residual_rad
+        planned = self._speed(leg, distance_m, 0.0)
+        making = min(planned, max(nav.ground_speed_m_s, CRAB_MIN_SPEED_SHARE * leg.speed_m_s))
+        self.crab_rad = self.crab_for(self._path_rad, making)
         lookahead = lookahead_m(float(p["NAV_LOS_DIST"]), float(p["NAV_LOS_TIME"]), leg.speed_m_s)
         kappa = float(p["NAV_LOS_KI"])
         limit = float(p["NAV_LOS_IMAX"])

@@ -69,6 +69,8 @@ LINE_TURN_RAD = math.radians(20.0)
 """Holding on a line, the bow this far off the heading asked for is still turning: it is given way..."""
 LINE_TURN_SPEED_M_S = 0.8
 """... this speed (at most WP_SPEED): a turning circle of 2.6 m at 0.6 rad/s, a 104 deg corner in 3 s."""
+LINE_CREEP_SPEED_M_S = 0.4
+"""Turned onto the line, the boat creeps along it at this speed until a radius past the spot."""
 MAX_STEP_S = 0.5
 """Longest time step integrated at once (the first call after a pause integrates nothing)."""
 
@@ -92,22 +94,26 @@ class StationKeeper:
         self.hold_heading_rad: float | None = None
         self.line_rad: float | None = None
         """The direction of the line held along (``hold_along``), or None."""
+        self._line_crab_rad = 0.0
         self._target: tuple[float, float] | None = None
         self._last_time_s: float | None = None
         self._smoother.reset()
 
-    def hold_along(self, heading_rad: float) -> None:
-        """Hold on the line through the spot along ``heading_rad`` (the next leg's), bow along it."""
+    def hold_along(self, heading_rad: float, crab_rad: float = 0.0) -> None:
+        """Hold on the line through the spot along ``heading_rad`` (the next leg's), bow along it
+        but for ``crab_rad`` (course minus heading that keeps the line at LINE_CREEP_SPEED_M_S)."""
         self.line_rad = self.hold_heading_rad = heading_rad
+        self._line_crab_rad = crab_rad
         self.returning = False
 
     def setpoint(self, target_lat_deg: float, target_lon_deg: float, nav: NavState, params: ParamRegistry) -> Setpoint:
         """Set point that keeps the boat at the target."""
         if self._target != (target_lat_deg, target_lon_deg):
-            preferred = (self.hold_heading_rad, self.line_rad) if self._target is None else (None, None)
+            preferred = (self.hold_heading_rad, self.line_rad, self._line_crab_rad) if self._target is None \
+                else (None, None, 0.0)
             self.reset()
             self._target = (target_lat_deg, target_lon_deg)
-            self.hold_heading_rad, self.line_rad = preferred
+            self.hold_heading_rad, self.line_rad, self._line_crab_rad = preferred
         dt_s = 0.0 if self._last_time_s is None else min(MAX_STEP_S, max(0.0, nav.time_s - self._last_time_s))
         self._last_time_s = nav.time_s
         frame = LocalFrame(target_lat_deg, target_lon_deg)
@@ -134,12 +140,21 @@ class StationKeeper:
         heading = wrap_pi(self.hold_heading_rad + math.atan(starboard / float(params["NAV_LOS_DIST"])))
         speed = min(float(params["WP_SPEED"]), gain * ahead)
         if self.line_rad is not None:
-            if abs(wrap_pi(heading - nav.yaw_rad)) > LINE_TURN_RAD:
-                speed = max(speed, min(LINE_TURN_SPEED_M_S, float(params["WP_SPEED"])))
-            return Setpoint(heading_rad=heading, speed_m_s=speed)
+            return self._along_line(heading, ahead, speed, nav, radius, float(params["WP_SPEED"]))
         share = 1.0 - math.exp(-dt_s / float(params["LOIT_HOLD_TC"]))
         self.hold_heading_rad = wrap_pi(self.hold_heading_rad + share * wrap_pi(heading - self.hold_heading_rad))
         return Setpoint(heading_rad=heading, speed_m_s=speed)
+
+    def _along_line(self, heading_rad: float, ahead_m: float, speed_m_s: float, nav: NavState, radius_m: float,
+                    top_speed_m_s: float) -> Setpoint:
+        """Holding on the next leg's line: turning onto it with way on, then creeping along it
+        (crabbed) until a radius past the spot, then as the spot asks (stopped when it is astern)."""
+        heading = wrap_pi(heading_rad - self._line_crab_rad)
+        if abs(wrap_pi(heading - nav.yaw_rad)) > LINE_TURN_RAD:
+            speed_m_s = max(speed_m_s, LINE_TURN_SPEED_M_S)
+        elif ahead_m > -radius_m:
+            speed_m_s = max(speed_m_s, LINE_CREEP_SPEED_M_S)
+        return Setpoint(heading_rad=heading, speed_m_s=min(speed_m_s, top_speed_m_s))
 
     def _must_turn_round(self, to_spot_n: float, to_spot_e: float, distance: float, nav: NavState,
                          radius: float) -> bool:

@@ -74,3 +74,29 @@ def test_loiter_holds_the_spot_in_a_current_without_circling(tmp_path):
         assert turned < 2 * math.pi
     finally:
         loop.close()
+
+
+def test_a_hold_at_a_corner_ends_on_the_next_legs_line_with_the_bow_along_it(tmp_path):
+    """10 m north, a 5 s hold, then east (a 90 deg corner), RTK in calm water: the hold is kept on
+    the next leg's line, so when the leg east begins the boat is within 0.5 m of it (true) with
+    the bow within 25 deg of east; holding with the motor stopped it began that leg about 70 deg off."""
+    loop = ClosedLoop(tmp_path, scenario=parse_scenario({"gps": {"fix_type": 6}}), params={"WP_SPEED": 1.39})
+    try:
+        loop.wait_ready()
+        loop.arm()
+        frame = LocalFrame(*HOME)
+        corner, end = frame.to_latlon(10.0, 0.0), frame.to_latlon(10.0, 15.0)
+        mission = parse_wpl("QGC WPL 110\n"
+                            f"0\t1\t0\t16\t0\t0\t0\t0\t{HOME[0]:.8f}\t{HOME[1]:.8f}\t0\t1\n"
+                            f"1\t0\t3\t16\t5\t2\t0\t0\t{corner.lat_deg:.8f}\t{corner.lon_deg:.8f}\t0\t1\n"
+                            f"2\t0\t3\t16\t0\t2\t0\t0\t{end.lat_deg:.8f}\t{end.lon_deg:.8f}\t0\t1\n").mission
+        loop.vehicle.mission_service.replace(mission)
+        assert loop.vehicle.modes.set_mode(ModeNumber.AUTO, "test") is None
+        loop.run(40.0, until=lambda l: l.vehicle.missions.last is not None and l.vehicle.missions.last.current_seq == 2)
+        truth = loop.sim.truth()
+        assert loop.vehicle.missions.last.current_seq == 2
+        error = cross_track_m(np.array([truth.lat_deg]), np.array([truth.lon_deg]), corner, end)[0]
+        assert abs(error) < 0.5
+        assert abs(math.degrees(math.remainder(truth.yaw_rad - math.pi / 2, math.tau))) < 25.0
+    finally:
+        loop.close()

@@ -265,8 +265,8 @@ def test_a_measured_crab_angle_turns_the_bow_up_current_by_as_much():
 
 
 def test_a_current_learnt_on_one_leg_gives_the_next_leg_its_crab_angle_at_once():
-    """0.3 m/s of current toward the north learnt sailing east; on a fresh westbound leg at
-    1.5 m/s the first step already asks asin(0.3 / 1.5) = 11.5 deg of crab: the current sets
+    """0.3 m/s of current toward the north learnt sailing east; on a fresh westbound leg, making
+    1.5 m/s, the first step already asks asin(0.3 / 1.5) = 11.5 deg of crab: the current sets
     the boat to starboard, so the bow points that much south of west, up-current."""
     nav = navigator(NAV_XTE_TC=0.0)
     east = leg_from(LAKE, 0.0, 100.0)
@@ -275,10 +275,29 @@ def test_a_current_learnt_on_one_leg_gives_the_next_leg_its_crab_angle_at_once()
     for _ in range(300):
         nav.guide(east, boat, 0.1)
     west = leg_from(LocalFrame(LAKE.lat_deg, LAKE.lon_deg).to_latlon(0.0, 100.0), 0.0, -100.0, seq=2)
-    nav.guide(west, boat_at(west, 0.0, -1.0, yaw_rad=-math.pi / 2), 0.1)
+    nav.guide(west, moving_boat(west, 0.0, -1.0, -math.pi / 2 - math.atan(0.3 / 1.5), -math.pi / 2, SPEED_M_S), 0.1)
     expected = math.asin(0.3 / 1.5)
     assert nav.current.current_ne[0] == pytest.approx(0.3, rel=0.02)
     assert nav.crab_rad - nav.crab_residual_rad == pytest.approx(expected, abs=1e-3)
+
+
+def test_the_crab_angle_is_for_the_speed_being_made_slowing_for_a_hold_or_still_slow():
+    """0.3 m/s of current toward the north learnt sailing east. Westbound, at rest 2 m before a point
+    with a hold, the speed planned there is 1.5 x 2 / NAV_SLOW_DIST 4 = 0.75 m/s: the crab asked is
+    asin(0.3 / 0.75) = 23.6 deg, not the 11.5 deg of the leg speed. At rest at the start of a long
+    leg it is the crab of 60 % of the leg speed (the boat is still getting under way):
+    asin(0.3 / 0.9) = 19.5 deg; ``crab_for`` gives the same for any path and speed."""
+    nav = navigator(NAV_XTE_TC=0.0)
+    east = leg_from(LAKE, 0.0, 100.0)
+    boat = moving_boat(east, 0.0, 10.0, math.pi / 2, math.atan2(1.5, 0.3), math.hypot(1.5, 0.3))
+    for _ in range(300):
+        nav.guide(east, boat, 0.1)
+    start = LocalFrame(LAKE.lat_deg, LAKE.lon_deg).to_latlon(0.0, 100.0)
+    for seq, hold_s, length_m, expected in ((2, 5.0, -12.0, math.asin(0.3 / 0.75)), (3, 0.0, -100.0, math.asin(0.3 / 0.9))):
+        west = leg_from(start, 0.0, length_m, seq=seq, hold_time_s=hold_s)
+        nav.guide(west, boat_at(west, 0.0, length_m + 2.0 if hold_s else -1.0, yaw_rad=-math.pi / 2), 0.1)
+        assert nav.crab_rad - nav.crab_residual_rad == pytest.approx(expected, abs=2e-3)
+    assert nav.crab_for(-math.pi / 2, 0.4) - nav.crab_residual_rad == pytest.approx(math.asin(0.3 / 0.4), abs=2e-3)
 
 
 def test_the_crab_angle_is_not_learnt_slow_turning_or_beyond_35_degrees():

@@ -7,7 +7,7 @@ import math
 import pytest
 
 from mission.geodesy import LocalFrame
-from mavboat.navigation.station import LINE_TURN_SPEED_M_S, StationKeeper
+from mavboat.navigation.station import LINE_CREEP_SPEED_M_S, LINE_TURN_SPEED_M_S, StationKeeper
 from mavboat.parameters import declared_params
 from mavboat.state import NavState
 
@@ -102,17 +102,22 @@ def test_a_hold_on_the_next_legs_line_steers_onto_it_and_gives_way_to_turn():
     assert out.speed_m_s == pytest.approx(LINE_TURN_SPEED_M_S)
 
 
-def test_on_the_line_past_the_spot_it_coasts_on_and_keeps_the_lines_heading():
-    """Bow east along the line, the spot 1.5 m astern, still making 0.5 m/s: the plain keeper would
-    turn round (carried off bow-first); on the next leg's line it stops the motor and coasts on,
-    the hold heading still the line's (it does not turn into a current)."""
-    keeper, p = StationKeeper(), params()
-    keeper.hold_along(math.pi / 2)
-    for step in range(5):
-        out = keeper.setpoint(*TARGET, nav_at(0.3, 1.5, yaw_rad=math.pi / 2, velocity=(0.0, 0.5), time_s=0.1 * step), p)
-    assert not keeper.returning and keeper.hold_heading_rad == math.pi / 2
-    assert out.speed_m_s == pytest.approx(-0.5 * 1.5)  # LOIT_SPEED_GAIN x ahead: motor stopped
-    assert out.heading_rad == pytest.approx(math.pi / 2 + math.atan(0.3 / 3.0), abs=1e-9)  # 0.3 m north: turn south
+def test_turned_onto_the_line_it_creeps_along_it_crabbed_until_a_radius_past_the_spot():
+    """Bow east along the line, 0.3 m north of it, making 0.5 m/s: 1.5 m past the spot it creeps on at
+    LINE_CREEP_SPEED_M_S, 2.5 m past (beyond LOIT_RADIUS 2 m) it stops the motor (LOIT_SPEED_GAIN x
+    ahead < 0) and coasts; the plain keeper would turn round (carried off bow-first). The bow is
+    asked psi_d = 90 + atan(0.3 / 3) deg less the 20 deg of crab given, the hold heading stays the
+    line's (it does not turn into a current)."""
+    crab = math.radians(20.0)
+    for past_m, speed in ((1.5, LINE_CREEP_SPEED_M_S), (2.5, -0.5 * 2.5)):
+        keeper, p = StationKeeper(), params()
+        keeper.hold_along(math.pi / 2, crab)
+        for step in range(5):
+            boat = nav_at(0.3, past_m, yaw_rad=math.pi / 2 - crab, velocity=(0.0, 0.5), time_s=0.1 * step)
+            out = keeper.setpoint(*TARGET, boat, p)
+        assert not keeper.returning and keeper.hold_heading_rad == math.pi / 2
+        assert out.speed_m_s == pytest.approx(speed)
+        assert out.heading_rad == pytest.approx(math.pi / 2 + math.atan(0.3 / 3.0) - crab, abs=1e-9)
 
 
 def test_beyond_twice_the_radius_a_line_hold_returns_and_then_keeps_station_as_usual():
