@@ -23,7 +23,7 @@ from sitl.propulsion import (
     steady_prop_speed_rev_s,
 )
 from sitl.rudder import RudderParams, Servo, rudder_forces
-from sitl.waves import RollPitchParams, WaveMotion, WaveParams
+from sitl.waves import RollPitchParams, WaveForces, WaveMotion, WaveParams
 
 
 @dataclass(frozen=True)
@@ -89,6 +89,8 @@ class Boat:
         wave_phase_rad = noise.uniform(-math.pi, math.pi)
         hull = params.hull
         self._waves = WaveMotion(environment.waves, params.roll_pitch, hull.length_m, hull.beam_m, wave_phase_rad)
+        wave_forces = WaveForces(environment.waves, hull, wave_phase_rad)
+        self._wave_forces = wave_forces if wave_forces.active else None
         self._current_north, self._current_east = environment.current.velocity_ned_m_s
         self._cos_wind_from = math.cos(wind.from_rad)
         self._sin_wind_from = math.sin(wind.from_rad)
@@ -136,15 +138,15 @@ class Boat:
             params.rudder, rudder_rad, advance, v, r, thrust, propulsion.prop_diameter_m
         )
         wind_x, wind_y, wind_n = self._wind_forces(self._gust.step(self._noise.normals(1)[0]))
-        du, dv, dr = relative_acceleration(
-            params.hull,
-            u,
-            v,
-            r,
-            (1.0 - propulsion.thrust_deduction) * thrust + rudder_x + wind_x,
-            rudder_y + wind_y,
-            rudder_n + wind_n,
-        )
+        force_x = (1.0 - propulsion.thrust_deduction) * thrust + rudder_x + wind_x
+        force_y = rudder_y + wind_y
+        moment_n = rudder_n + wind_n
+        if self._wave_forces is not None:
+            wave_x, wave_y, wave_n = self._wave_forces.body_forces(
+                self._north_m, self._east_m, self._yaw_rad, self._steps * dt
+            )
+            force_x, force_y, moment_n = force_x + wave_x, force_y + wave_y, moment_n + wave_n
+        du, dv, dr = relative_acceleration(params.hull, u, v, r, force_x, force_y, moment_n)
         # NED acceleration in yaw-aligned level axes: nu_r_dot + r x nu_r (the current is constant).
         self._accel_level = (du - r * v, dv + r * u)
         self._surge = u + du * dt

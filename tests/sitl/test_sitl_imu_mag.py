@@ -88,15 +88,24 @@ def test_accelerometer_sees_the_centripetal_acceleration_of_a_turn() -> None:
 def test_waves_heel_the_boat_and_the_accelerometer_sees_it() -> None:
     waves = WaveParams(height_m=0.06, period_s=1.3, from_rad=math.pi / 2)
     sim = Simulation(dataclasses.replace(Scenario.default(), waves=waves))
-    rolls, lateral = [], []
+    rolls, lateral, sway_accel = [], [], []
+    previous = sim.truth()
     for _ in range(2000):
         sim.step(0.0, 0.0)
-        rolls.append(sim.truth().roll_rad)
+        truth = sim.truth()
+        rolls.append(truth.roll_rad)
         lateral.append(sim.imu().accel_m_s2[1])
+        accel_n, accel_e = ((now - then) / 0.01 for now, then in zip(truth.vel_ned_m_s[:2], previous.vel_ned_m_s[:2]))
+        sway_accel.append(-math.sin(truth.yaw_rad) * accel_n + math.cos(truth.yaw_rad) * accel_e)
+        previous = truth
     assert math.degrees(max(np.abs(rolls[1000:]))) > 2.0
-    # Heeled to starboard, the y axis dips below the horizon: specific force -g sin(roll) on y.
-    slope = np.polyfit(-GRAVITY_M_S2 * np.sin(rolls[1000:]), lateral[1000:], 1)[0]
-    assert slope == pytest.approx(1.0, abs=0.05)
+    # Heeled to starboard, the y axis dips below the horizon: specific force -g sin(roll) on y;
+    # the wave also sways the hull, whose lateral acceleration the accelerometer adds.
+    heel = -GRAVITY_M_S2 * np.sin(rolls[1000:])
+    design = np.column_stack([heel, sway_accel[1000:]])
+    (heel_gain, sway_gain), *_ = np.linalg.lstsq(design, np.array(lateral[1000:]), rcond=None)
+    assert np.std(sway_accel[1000:]) > 0.2
+    assert heel_gain == pytest.approx(1.0, abs=0.05) and sway_gain == pytest.approx(1.0, abs=0.05)
 
 
 def _wmm(lat_deg: float, lon_deg: float, alt_m: float, year: float):  # type: ignore[no-untyped-def]
