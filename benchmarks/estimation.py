@@ -327,6 +327,7 @@ def cases(seed: int) -> list[Case]:
         Case("calm, turns", UTQIAGVIK, CALM, "square", default_motor),
         Case("waves + wind + turns", VICCHIO, WAVES, "square", default_motor),
         Case("waves + wind + turns", SYDNEY, WAVES, "square", default_motor),
+        Case("waves + wind + turns", UTQIAGVIK, WAVES, "square", default_motor),
         Case("current 0.3 m/s (course != heading)", VICCHIO, CURRENT, "square", default_motor),
         Case("motor field x4, 8 km/h, no COMPASS_MOT", VICCHIO, HIGH_MOTOR_FIELD, "square", {"WP_SPEED": 2.2}),
         Case("motor field x4, 8 km/h, COMPASS_MOT", VICCHIO, HIGH_MOTOR_FIELD, "square",

@@ -10,9 +10,11 @@ by the bias-corrected gyro through the exact Euler kinematics
 and corrected by:
 
 - the gravity direction of the accelerometer once the boat's own acceleration is taken out
-  (the turn's centripetal part, body rate x velocity through the water, and the surge, the
-  GPS acceleration along the heading), its noise inflated by how far the specific force's length
-  strays from g (waves, what the corrections miss);
+  (the GPS acceleration over ground, met with the accelerometer sample of its time: the surge,
+  the sway on the waves, the turn; until the GPS has one, the turn's centripetal part, body
+  rate x velocity through the water), its noise inflated by how far the specific force's length
+  strays from g (what the corrections miss); while still at the start, the accelerometer alone,
+  trusted to its noise (the alignment, see ``GyroAttitudeTuning``);
 - the tilt-compensated magnetic heading (exact rotation with the filter's own roll and
   pitch), only for samples whose strength and inclination agree with the field expected at
   the boat (the World Magnetic Model's), plus the declination;
@@ -48,6 +50,7 @@ from dataclasses import dataclass
 
 from estimators.angles import wrap_angle_rad
 from estimators.base import AttitudeEstimate
+from estimators.heading_swing import HeadingSwing
 from estimators.tilt_compass import accel_tilt_xyz
 
 GRAVITY_M_S2 = 9.80665
@@ -203,14 +206,16 @@ class GyroAttitudeFilter:
         self._channels: list[_AngleBiasChannel] | None = None
         self._heading_initialised = False
         self._velocity_ne: tuple[float, float] | None = None
-        self._accel_ne = (0.0, 0.0)
+        self._accel_ne: tuple[float, float] | None = None
         self._accel_age_s = 0.0
         self._tilt_history: deque[tuple[float, ...]] = deque(maxlen=_TILT_HISTORY)
-        """(f_x, f_y and f_z centripetal-corrected, the turn's part of a_x, roll, pitch, heading) of
-        the latest samples."""
+        """(f_x, f_y, f_z less the turn's part of a_z, the turn's parts of a_x and a_y, roll, pitch,
+        heading) of the latest samples."""
         self._rates = (0.0, 0.0, 0.0)
         self._still_sum = [0.0, 0.0]
         """Yaw gyro and time summed while the boat has not turned since the start (None once done)."""
+        self._still_swing = HeadingSwing()
+        """The compass's headings over the same time."""
         self._aligning = True
         """Still since the start and the roll and pitch biases not yet learnt (see the tuning)."""
         self._measured_dip_rad = 0.0
@@ -231,14 +236,15 @@ class GyroAttitudeFilter:
         self._mag_sigma_rad = self._tuning.mag_heading_sigma_rad * max(1.0, steepness)
 
     def set_ground_motion(self, velocity_ne_m_s: tuple[float, float] | None,
-                          accel_ne_m_s2: tuple[float, float] = (0.0, 0.0), accel_age_s: float = 0.0) -> None:
+                          accel_ne_m_s2: tuple[float, float] | None = None, accel_age_s: float = 0.0) -> None:
         """The velocity through the water (north, east; over ground where the current is not known),
-        m/s, for the centripetal correction, and the acceleration over ground measured by the GPS, m/s^2, as it was ``accel_age_s`` ago: its
-        part along the heading (the surge) is taken out of the accelerometer sample of that
-        time, whose tilt then corrects the filter as it was then. None forgets both."""
+        m/s, for the centripetal correction, and the acceleration over ground measured by the GPS,
+        m/s^2, as it was ``accel_age_s`` ago: it is taken out of the accelerometer sample of that
+        time, whose tilt then corrects the filter as it was then (without one, the turn's part is
+        taken from the velocity). None forgets both."""
         self._velocity_ne = velocity_ne_m_s
         if velocity_ne_m_s is None:
-            self._accel_ne, self._accel_age_s = (0.0, 0.0), 0.0
+            self._accel_ne, self._accel_age_s = None, 0.0
         else:
             self._accel_ne, self._accel_age_s = accel_ne_m_s2, accel_age_s
 
@@ -317,10 +323,11 @@ class GyroAttitudeFilter:
         total = self._still_sum
         total[0] += r * dt_s
         total[1] += dt_s
-        if total[1] >= tuning.still_averaging_s:
-            heading_ch = self._channels[2]
-            heading_ch.bias = total[0] / total[1]
-            heading_ch.p01, heading_ch.p11 = 0.0, tuning.still_bias_sigma_rad_s ** 2
+        if total[1] >= tuning.still_averaging_s and not self._aligning:
+            if not self._still_swing.swung():
+                heading_ch = self._channels[2]
+                heading_ch.bias = total[0] / total[1]
+                heading_ch.p01, heading_ch.p11 = 0.0, tuning.still_bias_sigma_rad_s ** 2
             self._still_sum = None
 
     def _still(self, f_x: float, f_y: float, f_z: float, heading_rate: float) -> bool:
@@ -351,25 +358,28 @@ class GyroAttitudeFilter:
         tuning = self._tuning
         roll_ch, pitch_ch, _ = self._channels
         velocity = self._velocity_ne
-        turn_x = 0.0
+        turn_x = turn_y = 0.0
         if velocity is not None and self._heading_initialised:
             # f = a - g, a = dv/dt + omega x v in body axes: the turn's omega x v from the ground
-            # velocity now, the surge from the GPS (late: met with the sample of its time)
+            # velocity now, or better the GPS's acceleration over ground, the whole of a_x and
+            # a_y (surge, sway on the waves, the turn), late: met with the sample of its time
             cos_h, sin_h = math.cos(heading), math.sin(heading)
             v_x = velocity[0] * cos_h + velocity[1] * sin_h
             v_y = velocity[1] * cos_h - velocity[0] * sin_h
-            turn_x = r * v_y
-            f_y -= r * v_x
+            turn_x, turn_y = r * v_y, r * v_x
             f_z -= p * v_y - q * v_x
         history = self._tilt_history
-        history.append((f_x, f_y, f_z, turn_x, roll_ch.angle, pitch_ch.angle, heading))
+        history.append((f_x, f_y, f_z, turn_x, turn_y, roll_ch.angle, pitch_ch.angle, heading))
         age_samples = round(self._accel_age_s / dt_s)
-        if velocity is not None and self._heading_initialised and age_samples < len(history):
-            # the GPS acceleration along the bow is the whole of a_x (du/dt - r v_y): no turn term
-            f_x, f_y, f_z, _, roll_then, pitch_then, heading_then = history[-1 - age_samples]
-            f_x -= self._accel_ne[0] * math.cos(heading_then) + self._accel_ne[1] * math.sin(heading_then)
+        accel_ne = self._accel_ne
+        if velocity is not None and self._heading_initialised and accel_ne is not None and age_samples < len(history):
+            f_x, f_y, f_z, _, _, roll_then, pitch_then, heading_then = history[-1 - age_samples]
+            cos_then, sin_then = math.cos(heading_then), math.sin(heading_then)
+            f_x -= accel_ne[0] * cos_then + accel_ne[1] * sin_then
+            f_y -= accel_ne[1] * cos_then - accel_ne[0] * sin_then
         else:
             f_x += turn_x
+            f_y -= turn_y
             roll_then, pitch_then = roll_ch.angle, pitch_ch.angle
         measured_roll, measured_pitch = accel_tilt_xyz(f_x, f_y, f_z)
         stray = abs(math.sqrt(f_x * f_x + f_y * f_y + f_z * f_z) - GRAVITY_M_S2) / GRAVITY_M_S2
@@ -391,6 +401,8 @@ class GyroAttitudeFilter:
             self.mag_rejections += 1
             return False
         measured = wrap_angle_rad(math.atan2(-level_y, level_x) + declination_rad)
+        if self._still_sum is not None:
+            self._still_swing.add(self._still_sum[1], measured)
         if self._gate is EARTH_WIDE_GATE:
             self._measured_dip_rad = math.atan2(level_z, math.hypot(level_x, level_y))
         if not self._heading_initialised:
