@@ -9,12 +9,12 @@ Default (NAV_TYPE 0), as ArduPilot's speed controller with what a slow boat need
   (SPEED_THR_MIN %, 0) and (CRUISE_THROTTLE %, CRUISE_SPEED): the simulated catamaran's
   steady speed is within 2 % of such a line from 1.6 to 8 km/h (python -m sitl.identify);
   the map is read at the speed through the water that makes the set speed over ground in
-  the current the navigator has learnt (``water_speed_for``), so a new leg starts with the
-  thrust its direction needs instead of the integral learning it again on each leg; and
-  at that speed times 1 + SPEED_TURN_FF x rudder^2 (rudder -1..1): a turn's drag, which
-  at full rudder left the boat 0.82 m/s of its 1.38 (python -m sitl.identify: the speed a
-  throttle gives in a steady turn is its straight speed over 1 + 0.6 rudder^2, within 10 %
-  from 10 deg to full rudder at 0.8 and 1.39 m/s);
+  the water current the estimator has learnt (``water_speed_for``; the helm passes it), so
+  a new leg starts with the thrust its direction needs instead of the integral learning it
+  again on each leg; and at that speed times 1 + SPEED_TURN_FF x rudder^2 (rudder -1..1):
+  a turn's drag, which at full rudder left the boat 0.82 m/s of its 1.38 (python -m
+  sitl.identify: a throttle's straight speed over the speed it keeps in a steady turn is
+  1 + (0.53..0.70) rudder^2 from 20 deg to full rudder, at 0.8 and 1.39 m/s);
 - the throttle is scaled by MOT_BAT_VOLT_MAX over the filtered battery voltage (clamped at
   MOT_BAT_VOLT_MIN): the ESC's duty times the pack voltage drives the motor, so a sagging
   pack is given the duty a full one needed (off when MOT_BAT_VOLT_MAX is 0 or no voltage is
@@ -27,8 +27,10 @@ Default (NAV_TYPE 0), as ArduPilot's speed controller with what a slow boat need
   TURNING_RATE_RAD_S and not closing the error within CLOSING_HORIZON_S at its present
   acceleration, up to SPEED_IMAX. (Integrating the boat's lag behind the ramp overshot
   every speed step by 10 %; integrating the drag of a sharp turn out of a hold overshot the
-  leg after it by 20 %.) Unwinding towards zero is always allowed: a boat coasting into a
-  hold faster than asked wound it negative, and frozen there it held the next leg 25 % slow.
+  leg after it by 20 %; integrating the lag of a boat still accelerating overshot a
+  first-order boat of 0.5 to 3 s lag by 4 to 7.5 %.) Unwinding towards zero is always
+  allowed: a boat coasting into a hold faster than asked wound it negative, and frozen
+  there it held the next leg 25 % slow.
 
 Seed (NAV_TYPE 1): the thesis' speed PID on GPS speed in km/h with output in servo units
 0..90 above the ESC's neutral, every 50 ms, integral clamped to +-SEED_SPD_IMAX; with
@@ -234,7 +236,10 @@ class SeedSpeedPid:
 
     def update(self, desired_m_s: float, nav: NavState, dt_s: float, now_s: float,
                conditions: SpeedConditions = UNKNOWN_CONDITIONS) -> SpeedOutput:
-        """Recompute every 50 ms on the GPS speed; between samples the last output holds (``conditions`` unused, as in the thesis)."""
+        """Recompute every 50 ms on the GPS speed; between samples the last output holds.
+
+        ``conditions`` are not used: the thesis' PID knew neither the current nor the voltage.
+        """
         if not self._sample.due(now_s):
             return self._sample.held
         self._pid.gains = self._gains()
