@@ -22,6 +22,7 @@ current (or the wind), with just the thrust that cancels it. The keeper has two 
 
 A hold at a waypoint before the next leg is kept **on the next leg's line** (``hold_along``):
 the hold heading is that leg's direction and stays so (it does not turn into a current), the
+look-ahead onto the line is LINE_LOOKAHEAD_M and the bow is crabbed as the caller asks, the
 boat is given LINE_TURN_SPEED_M_S while its bow is more than LINE_TURN_RAD off the heading asked
 for (a forward-only boat needs water over its rudder to turn: with the motor stopped it turned
 about 20 deg of a 104 deg corner in a 5 s hold, and the leg began 80 deg off), and it does not turn
@@ -71,6 +72,9 @@ LINE_TURN_SPEED_M_S = 0.8
 """... this speed (at most WP_SPEED): a turning circle of 2.6 m at 0.6 rad/s, a 104 deg corner in 3 s."""
 LINE_CREEP_SPEED_M_S = 0.4
 """Turned onto the line, the boat creeps along it at this speed until a radius past the spot."""
+LINE_LOOKAHEAD_M = 1.5
+"""Holding on a line, the line-of-sight look-ahead (NAV_LOS_DIST, 3 m, at 0.4 m/s closed the line
+at 0.13 /s: the legs began 0.4 m off it even with RTK; 1.5 m halves that)."""
 MAX_STEP_S = 0.5
 """Longest time step integrated at once (the first call after a pause integrates nothing)."""
 
@@ -137,7 +141,8 @@ class StationKeeper:
         if self.hold_heading_rad is None:
             self.hold_heading_rad = nav.yaw_rad
         ahead, starboard = spot_in_hold_frame(to_spot_n, to_spot_e, self.hold_heading_rad)
-        heading = wrap_pi(self.hold_heading_rad + math.atan(starboard / float(params["NAV_LOS_DIST"])))
+        lookahead = LINE_LOOKAHEAD_M if self.line_rad is not None else float(params["NAV_LOS_DIST"])
+        heading = wrap_pi(self.hold_heading_rad + math.atan(starboard / lookahead))
         speed = min(float(params["WP_SPEED"]), gain * ahead)
         if self.line_rad is not None:
             return self._along_line(heading, ahead, speed, nav, radius, float(params["WP_SPEED"]))

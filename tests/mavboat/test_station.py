@@ -92,13 +92,13 @@ def test_a_new_target_starts_afresh():
 
 def test_a_hold_on_the_next_legs_line_steers_onto_it_and_gives_way_to_turn():
     """AUTO holds a waypoint on the next leg's line: the bow north, the line east through a spot
-    0.2 m south: psi_d = 90 + atan(0.2 / 3) deg, 82 deg off the bow, so the boat is given
+    0.2 m south: psi_d = 90 + atan(0.2 / LINE_LOOKAHEAD_M 1.5) deg, 98 deg off the bow, so the boat is given
     LINE_TURN_SPEED_M_S (a forward-only boat does not turn with the motor stopped)."""
     keeper, p = StationKeeper(), params()
     keeper.hold_along(math.pi / 2)
     out = keeper.setpoint(*TARGET, nav_at(0.2, 0.0, yaw_rad=0.0), p)
     assert keeper.hold_heading_rad == math.pi / 2 and not keeper.returning
-    assert out.heading_rad == pytest.approx(math.pi / 2 + math.atan(0.2 / 3.0), abs=1e-9)
+    assert out.heading_rad == pytest.approx(math.pi / 2 + math.atan(0.2 / 1.5), abs=1e-9)
     assert out.speed_m_s == pytest.approx(LINE_TURN_SPEED_M_S)
 
 
@@ -106,7 +106,7 @@ def test_turned_onto_the_line_it_creeps_along_it_crabbed_until_a_radius_past_the
     """Bow east along the line, 0.3 m north of it, making 0.5 m/s: 1.5 m past the spot it creeps on at
     LINE_CREEP_SPEED_M_S, 2.5 m past (beyond LOIT_RADIUS 2 m) it stops the motor (LOIT_SPEED_GAIN x
     ahead < 0) and coasts; the plain keeper would turn round (carried off bow-first). The bow is
-    asked psi_d = 90 + atan(0.3 / 3) deg less the 20 deg of crab given, the hold heading stays the
+    asked psi_d = 90 + atan(0.3 / 1.5) deg less the 20 deg of crab given, the hold heading stays the
     line's (it does not turn into a current)."""
     crab = math.radians(20.0)
     for past_m, speed in ((1.5, LINE_CREEP_SPEED_M_S), (2.5, -0.5 * 2.5)):
@@ -117,7 +117,7 @@ def test_turned_onto_the_line_it_creeps_along_it_crabbed_until_a_radius_past_the
             out = keeper.setpoint(*TARGET, boat, p)
         assert not keeper.returning and keeper.hold_heading_rad == math.pi / 2
         assert out.speed_m_s == pytest.approx(speed)
-        assert out.heading_rad == pytest.approx(math.pi / 2 + math.atan(0.3 / 3.0) - crab, abs=1e-9)
+        assert out.heading_rad == pytest.approx(math.pi / 2 + math.atan(0.3 / 1.5) - crab, abs=1e-9)
 
 
 def test_beyond_twice_the_radius_a_line_hold_returns_and_then_keeps_station_as_usual():
