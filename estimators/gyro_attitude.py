@@ -324,7 +324,7 @@ class GyroAttitudeFilter:
         total[0] += r * dt_s
         total[1] += dt_s
         if total[1] >= tuning.still_averaging_s and not self._aligning:
-            if not self._still_swing.swung():
+            if not self._still_swing.swung(tuning.still_bias_sigma_rad_s):
                 heading_ch = self._channels[2]
                 heading_ch.bias = total[0] / total[1]
                 heading_ch.p01, heading_ch.p11 = 0.0, tuning.still_bias_sigma_rad_s ** 2
@@ -400,9 +400,11 @@ class GyroAttitudeFilter:
         if not self._gate.accepts(level_x, level_y, level_z):
             self.mag_rejections += 1
             return False
-        measured = wrap_angle_rad(math.atan2(-level_y, level_x) + declination_rad)
+        magnetic = math.atan2(-level_y, level_x)
+        measured = wrap_angle_rad(magnetic + declination_rad)
         if self._still_sum is not None:
-            self._still_swing.add(self._still_sum[1], measured)
+            # the magnetic heading: the declination, known from the first GPS fix on, is no swing
+            self._still_swing.add(self._still_sum[1], magnetic)
         if self._gate is EARTH_WIDE_GATE:
             self._measured_dip_rad = math.atan2(level_z, math.hypot(level_x, level_y))
         if not self._heading_initialised:

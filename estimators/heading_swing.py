@@ -4,7 +4,7 @@ A boat afloat before it is armed may swing to the wind at a degree or two per se
 gyro's mean rate is then its bias plus that swing, and taken as the bias it would turn every
 heading after by the swing's rate. The compass sees the swing: the least-squares slope of its
 headings against time, with the standard error from their scatter about the line. A slope
-beyond three standard errors is a swing.
+beyond three standard errors, and faster than the rate that matters to the caller, is a swing.
 """
 
 from __future__ import annotations
@@ -51,7 +51,7 @@ class HeadingSwing:
         residual = max(0.0, spread_h - slope * slope * spread_t) / (n - 2)
         return slope, math.sqrt(residual / spread_t)
 
-    def swung(self) -> bool:
-        """The slope is beyond three standard errors of zero."""
+    def swung(self, min_rate_rad_s: float) -> bool:
+        """The slope is beyond three standard errors of zero and faster than ``min_rate_rad_s``."""
         slope, standard_error = self.rate()
-        return abs(slope) > _SIGNIFICANT_SLOPE_SE * standard_error
+        return abs(slope) > max(_SIGNIFICANT_SLOPE_SE * standard_error, min_rate_rad_s)
