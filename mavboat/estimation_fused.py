@@ -109,11 +109,6 @@ class FusedEstimator:
         """Declination in use: WMM at the first fix, COMPASS_DEC when overridden, 0 until known."""
         return self._declination_in_use_rad
 
-    @property
-    def water_current_ne_m_s(self) -> tuple[float, float] | None:
-        """The water current (north, east, m/s) learnt on straight runs, or None until headings spread enough tell it."""
-        return self._water_current.current_ne_m_s
-
     def on_imu(self, sample: ImuSample) -> None:
         """Correct the compass, advance the attitude, hand the acceleration to the position filter."""
         dt = imu_step_s(self._last_imu_time_s, sample.time_s)

@@ -16,6 +16,7 @@ from mavboat.algorithms import Algorithms
 from mavboat.control.pid import PidTerms
 from mavboat.control.speed import SpeedConditions
 from mavboat.navigation.base import Guidance, Navigator, TurnPlanner
+from mavboat.navigation.current_estimate import CurrentEstimator
 from mavboat.navigation.station import DRIFT
 from mavboat.state import ActuatorCommand, Setpoint
 from mavboat.vehicle_state import VehicleState
@@ -28,13 +29,10 @@ SERVO_CHANNELS = 16
 
 
 @runtime_checkable
-class KnowsWaterCurrent(Protocol):
-    """An estimator that learns the water current (mavboat's fused one)."""
+class LearnsCurrent(Protocol):
+    """A navigator that learns the water current as it sails (mavboat's line of sight)."""
 
-    @property
-    def water_current_ne_m_s(self) -> tuple[float, float] | None:
-        """The current (north, east, m/s), None until known."""
-        ...
+    current: CurrentEstimator
 
 
 def _clamp(value: float, low: float) -> float:
@@ -59,8 +57,6 @@ class Helm:
         """Time since the last control step, as guidance integrates it."""
         self._last_control_s: float | None = None
         self._at_rest = True
-        self._water_current: tuple[object, tuple[float, float]] | None = None
-        """(estimator, the last current it told): kept while it tells none."""
 
     @property
     def navigator(self) -> Navigator:
@@ -128,20 +124,11 @@ class Helm:
             )
 
     def _speed_conditions(self, rudder: float) -> SpeedConditions:
-        """The current the estimator has told last, the battery's voltage and ``rudder``, for the speed feed-forward.
-
-        The fused estimator tells the current only while its fixes on spread headings count
-        (120 s); on a mission of short legs it falls silent between, the current unchanged.
-        """
-        estimator = self._algorithms.estimator
-        current = estimator.water_current_ne_m_s if isinstance(estimator, KnowsWaterCurrent) else None
-        if current is not None:
-            self._water_current = (estimator, current)
-        elif self._water_current is not None and self._water_current[0] is not estimator:
-            self._water_current = None
+        """The current the navigator has learnt, the battery's voltage and ``rudder``, for the speed feed-forward."""
+        navigator = self.navigator
         battery = self._state.battery
         return SpeedConditions(
-            current_ne_m_s=self._water_current[1] if self._water_current is not None else None,
+            current_ne_m_s=navigator.current.current_ne if isinstance(navigator, LearnsCurrent) else None,
             battery_voltage_v=battery.voltage_v if battery is not None else None, rudder=_clamp(rudder, -1.0))
 
     def reset_controllers(self) -> None:

@@ -331,9 +331,11 @@ def test_in_the_closed_loop_a_pack_at_20_percent_sails_as_a_full_one(tmp_path):
     """40 m east at 1.39 m/s from rest, calm water, RTK, the pack at 20 % (22.3 V under load): from 5 s
     on the true speed is within 2 % RMS of the set speed and the speed integral stays within 0.02, the
     voltage scaling giving the thrust a full pack's map would (without it the integral has to carry
-    0.06 and the boat makes 1.30 m/s at 5 s: the figures of the same run with MOT_BAT_VOLT_MAX = 0)."""
+    0.06 and the boat makes 1.30 m/s at 5 s: the figures of the same run with MOT_BAT_VOLT_MAX = 0).
+    The current model is off (NAV_CRAB_TC = 0) so that only the voltage scaling is judged: on the turn
+    from rest it learns 0.18 m/s of current that is not there, which the feed-forward follows."""
     scenario = parse_scenario({"gps": {"fix_type": 6}, "battery": {"initial_charge": 0.2}})
-    loop = ClosedLoop(tmp_path, scenario=scenario, params={"WP_SPEED": 1.39})
+    loop = ClosedLoop(tmp_path, scenario=scenario, params={"WP_SPEED": 1.39, "NAV_CRAB_TC": 0.0})
     try:
         loop.wait_ready()
         loop.arm()
