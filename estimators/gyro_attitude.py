@@ -31,13 +31,18 @@ density and bias walk (the vertical follows the gyro for seconds): 0.77 / 1.65 d
 surge taken out with the GPS acceleration: 0.61 / 1.06 deg; the late GPS acceleration met with
 the accelerometer sample of its own time: 0.32 / 0.84 deg. The yaw bias from the first still half
 second and the compass weighed by tan(dip) took the first turns' errors out (71 N: 22 deg
-peaks to 5). At 71 N (dip 81 deg) that left 1.53 / 1.74 deg of heading error (seeds 1, 2),
-mostly from tilt errors of 0.3 deg times tan(dip): the heading with the true tilt in the compass,
-0.44 / 0.41 deg. An alignment while still (the accelerometer trusted to 0.3 deg until the roll
-and pitch biases are known to a bound scaled by the dip: ready at 0.8 s at 44 N, 2.2 s at 71 N)
-took the start's 4 deg out (0.88 / 1.39 deg); the accelerometer weighed at 2 deg rather than 6
-in motion, the surge and the turn being taken out, brought them to 0.70 / 0.76 deg (44 N 0.61
-to 0.48). A full quaternion EKF would couple axes a boat never exercises (it stays within
+peaks to 5). At 71 N (dip 81 deg) that left 1.53 / 1.74 deg (seeds 1, 2; replayed runs),
+mostly tilt errors of 0.3 deg times tan(dip): with the true tilt in the compass, 0.44 / 0.41 deg;
+and the error was not only the start's (after the first 20 s, 1.20 / 1.69 deg). An alignment
+while still (the accelerometer trusted to 0.3 deg until the roll and pitch biases are known to a
+bound scaled by the dip: ready to arm at 0.85 s at 44 N, 2.25 s at 71 N) took the start's 4 deg
+out (0.88 / 1.39); the accelerometer weighed at 2 deg rather than 6 in motion, 0.70 / 0.76; the
+GPS's whole horizontal acceleration taken out (the sway too, which the waves drive), 0.50 /
+0.66. A boat swinging to the wind before arming had its swing taken as the yaw bias (1 deg/s
+at 71 N in the waves case, 3.5 deg of error in the first 10 s): when the compass sees a swing
+the yaw bias is left to the compass (ready at 6-13 s in that case). ``benchmarks/estimation.py``
+then: calm turns 0.23 (44 N), 0.22 (34 S), 0.48 deg (71 N); waves, wind and turns 0.53, 0.46,
+0.84 deg. A full quaternion EKF would couple axes a boat never exercises (it stays within
 a few degrees of level); these channels run in plain floats at the thesis' filters' cost
 (``benchmarks/estimation.py`` prints the ratio).
 """
@@ -89,9 +94,11 @@ class GyroAttitudeTuning:
         the compass alone takes a few tens of seconds at rest to find it).
     still_averaging_s, still_rate_rad_s, still_bias_sigma_rad_s : float
         As ArduPilot calibrates its gyros at boot: if the yaw rate stays within
-        ``still_rate_rad_s`` over the first ``still_averaging_s``, its mean starts the yaw bias,
-        trusted to ``still_bias_sigma_rad_s`` (a floating boat rolls and pitches on a ripple but
-        hardly yaws); otherwise the compass finds it.
+        ``still_rate_rad_s`` from the start until the alignment ends (``still_averaging_s`` at
+        least), its mean starts the yaw bias, trusted to ``still_bias_sigma_rad_s`` (a floating
+        boat rolls and pitches on a ripple but hardly yaws); otherwise, or when the compass saw
+        the boat swing meanwhile (``estimators.heading_swing``: moored or adrift, a boat swings
+        to the wind), the compass finds it.
     still_tilt_sigma_rad : float
         Alignment: from the first sample while the boat stays still (the yaw rate within
         ``still_rate_rad_s``, the specific force's length near g), nothing
@@ -102,7 +109,7 @@ class GyroAttitudeTuning:
         The alignment ends, and the estimate may become healthy, once the roll and pitch bias
         standard deviations are within this at a dip of 60 deg, scaled by tan(60 deg) / tan(dip)
         where the field dips more steeply (a tilt error misleads the compass by tan(dip) times
-        itself): about 0.6 s at 44 N, 2 s at 71 N. Motion ends it early (the estimate is then
+        itself): 0.85 s at 44 N, 2.25 s at 71 N. Motion ends it early (the estimate is then
         healthy on the other criteria alone).
     """
 
