@@ -3,6 +3,7 @@ the thesis', a GPS glitch refused and announced, a GPS loss reported, the varian
 
 import dataclasses
 import math
+from datetime import datetime, timezone
 
 import pytest
 
@@ -10,13 +11,17 @@ from mavboat.closed_loop import ClosedLoop
 from mavboat.mavlink import mavlink
 from mavboat.modes import ModeNumber
 from mavboat.services.reports import ekf_status_report
+from estimators.declination import decimal_year
 from mission.builders import cycle_mission
 from mission.geodesy import GeoPoint, LocalFrame
+from sitl.environment import Wind
 from sitl.scenario import Scenario, StartPose
+from sitl.waves import WaveParams
 
 CALM = Scenario.default()
 VICCHIO = (43.936445, 11.465400)
 SYDNEY = (-33.7952, 150.9983)
+UTQIAGVIK = (71.29, -156.78)
 # the motor's field per ampere in the default world, as a throttle ramp measures it (benchmarks/estimation.py)
 COMPASS_MOT = {"COMPASS_MOT_X": -1.5, "COMPASS_MOT_Y": 0.5, "COMPASS_MOT_Z": -2.0, "COMPASS_MOTCT": 2}
 
@@ -39,7 +44,7 @@ def sail(tmp_path, scenario, seconds, est_type=0, home=VICCHIO, observe=None):
     return loop
 
 
-def heading_rms_on_legs_deg(tmp_path, est_type, home):
+def heading_rms_on_legs_deg(tmp_path, est_type, home, scenario=CALM):
     errors = []
 
     def observe(loop, frame):
@@ -48,7 +53,7 @@ def heading_rms_on_legs_deg(tmp_path, est_type, home):
         if nav is not None and last is not None and last.leg is not None:
             errors.append(math.degrees(math.remainder(nav.yaw_rad - truth.yaw_rad, 2 * math.pi)))
 
-    sail(tmp_path, CALM, 100.0, est_type, home, observe)
+    sail(tmp_path, scenario, 100.0, est_type, home, observe)
     return math.sqrt(sum(e * e for e in errors) / len(errors))
 
 
@@ -111,3 +116,17 @@ def test_a_lost_gps_is_reported_within_a_second_and_the_variance_grows_with_the_
     (_, sd_before), (error, sd) = seen[39], seen[50]
     assert sd > 2.0 * sd_before
     assert 1 / 2.5 < error / sd < 2.5
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("waves", [False, True], ids=["calm", "waves"])
+def test_at_71_n_the_heading_is_within_a_degree_calm_and_a_degree_and_a_half_in_waves(tmp_path, waves):
+    """Utqiagvik, dip 81 deg: a tilt error misleads the compass 6 times over. In today's field (at
+    71 N the declination moves 0.5 deg a year), calm, then an 8 cm, 1.3 s sea with 4 m/s of wind
+    (which swings the boat before it is armed): within 1.0 and 1.5 deg RMS on the legs."""
+    scenario = dataclasses.replace(CALM, mag=dataclasses.replace(
+        CALM.mag, decimal_year=decimal_year(datetime.now(timezone.utc))))
+    if waves:
+        scenario = dataclasses.replace(scenario, waves=WaveParams(0.08, 1.3, math.radians(315.0)),
+                                       wind=Wind(4.0, math.radians(315.0), 1.0))
+    assert heading_rms_on_legs_deg(tmp_path, 0, UTQIAGVIK, scenario) <= (1.5 if waves else 1.0)
