@@ -64,6 +64,9 @@ __all__ = [
 
 logger = logging.getLogger(__name__)
 
+CLOCK_ROUNDING_S = 1e-9
+"""Vehicle times are sums of fixed steps: a 5 s hold that has lasted 4.999999999 s is served."""
+
 
 class Phase(Enum):
     """What the boat is doing for the mission."""
@@ -497,7 +500,7 @@ class Sequencer:
             if hold_time_s > 0.0:
                 events.append(HoldStarted(nav.item.seq, hold_time_s))
                 self._phase = Phase.HOLDING if nav.item.command == cmd.NAV_WAYPOINT else Phase.LOITERING
-        if now_s - nav.arrived_s < hold_time_s:
+        if now_s - nav.arrived_s < hold_time_s - CLOCK_ROUNDING_S:
             return
         events.append(ItemReached(nav.item.seq))
         self._previous_target = leg.target
