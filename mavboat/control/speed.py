@@ -9,7 +9,7 @@ Default (NAV_TYPE 0), as ArduPilot's speed controller with what a slow boat need
   (SPEED_THR_MIN %, 0) and (CRUISE_THROTTLE %, CRUISE_SPEED): the simulated catamaran's
   steady speed is within 2 % of such a line from 1.6 to 8 km/h (python -m sitl.identify);
   the map is read at the speed through the water that makes the set speed over ground in
-  the water current the estimator has learnt (``water_speed_for``; the helm passes it), so
+  the water current the navigator has learnt (``water_speed_for``; the helm passes it), so
   a new leg starts with the thrust its direction needs instead of the integral learning it
   again on each leg; and at that speed times 1 + SPEED_TURN_FF x rudder^2 (rudder -1..1):
   a turn's drag, which at full rudder left the boat 0.82 m/s of its 1.38 (python -m
