@@ -133,8 +133,12 @@ def test_the_tlogs_alone_give_the_same_legs_visits_and_truth(recorded, metrics, 
             (state_leg.target.lat_deg, state_leg.target.lon_deg), abs=0.5e-7)
     assert [w.seq for w in from_tlog.waypoints] == [1, 2, 3, 4]
     tlog_metrics = compute_metrics(from_tlog)
-    assert [v.closest_m for v in tlog_metrics.waypoint_visits] == pytest.approx(
-        [v.closest_m for v in metrics.waypoint_visits], abs=0.05)  # truth at 25 Hz instead of 50
+    tlog_closest = [v.closest_m for v in tlog_metrics.waypoint_visits]
+    state_closest = [v.closest_m for v in metrics.waypoint_visits]
+    assert tlog_closest[:-1] == pytest.approx(state_closest[:-1], abs=0.05)  # truth at 25 Hz instead of 50
+    # The return home ends, for the tlog, at the next 1 Hz HEARTBEAT: the boat keeping station at
+    # home may come a little nearer in that second, never farther.
+    assert state_closest[-1] - 0.5 <= tlog_closest[-1] <= state_closest[-1] + 0.05
     assert tlog_metrics.heading_estimate_error_rms_rad == pytest.approx(
         metrics.heading_estimate_error_rms_rad, rel=0.05)
     # the vehicle's BATTERY_STATUS at its telemetry rate, against the state log's 50 rows a second
