@@ -6,6 +6,7 @@ cycles, RTL) is uploaded as a user would; what the boat really does is read from
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import signal
 import time
@@ -29,15 +30,17 @@ WAYPOINTS_FILE = ROOT / "mission" / "examples" / "lake_vicchio.waypoints"
 PLAN_FILE = ROOT / "mission" / "examples" / "lake_vicchio.plan"
 MAVPROXY_SPEEDUP = 10.0
 """MAVProxy's link timeout is wall time, so a fast boat is fine for it (FS_GCS_ENABLE 0 for the boat)."""
-CYCLES = 5
 WAYPOINTS = (1, 2, 3, 4)
 RTL_SEQ = 6
 REACH_SLACK_M = 5.0
 """Beyond the item's radius: the boat drifts while holding, and at ~30x a message is ~1 s of sim late."""
 HOME_LOITER_M = 8.0
 ROVER_AUTO, ROVER_LOITER = 10, 5
+JUMP_SEQ = 5
+FULL_SPEED_CYCLES = 2
 FULL_MISSION_WALL_S = 60.0
-"""About 490 s of simulation at --speedup 0: 12-20 s wall here when the machine is idle, more when shared."""
+"""About 190 s of simulation at --speedup 0 (two cycles and home): the five cycles' 460 s took
+12-20 s wall on an idle machine and 35 s on a shared one."""
 ARM_RETRY_S = 10.0
 _NUMBER = r"-?\d+(?:\.\d+)?"
 
@@ -117,8 +120,12 @@ def test_mavproxy_loads_lists_and_runs_the_mission(mavproxy_boat: tuple[Boat, Ma
 
 
 def test_whole_mission_at_full_speed_reaches_every_point(tmp_path: Path) -> None:
+    """The example mission with its DO_JUMP cut to FULL_SPEED_CYCLES cycles (every cycle of the
+    file is sailed in process by tests/mavboat/test_mission_sail.py), then home."""
     boat, client = listening_boat(tmp_path, speedup=0.0)
     items = lake_vicchio()
+    assert items[JUMP_SEQ].command == mavlink.MAV_CMD_DO_JUMP
+    items[JUMP_SEQ] = dataclasses.replace(items[JUMP_SEQ], param2=float(FULL_SPEED_CYCLES - 1))
     reached: list[int] = []
     try:
         assert client.set_param("FS_GCS_ENABLE", 0) == 0  # no ground-station heartbeats at this pace
@@ -133,7 +140,7 @@ def test_whole_mission_at_full_speed_reaches_every_point(tmp_path: Path) -> None
             radius_m = items[msg.seq].param2 or float(client.read_param("WP_RADIUS").param_value)
             assert distance_m(target, now) < radius_m + REACH_SLACK_M, (msg.seq, len(reached), now)
             reached.append(msg.seq)
-        assert reached == list(WAYPOINTS) * CYCLES + [RTL_SEQ]
+        assert reached == list(WAYPOINTS) * FULL_SPEED_CYCLES + [RTL_SEQ]
         heartbeat = client.wait_for("HEARTBEAT", 5.0, "a LOITER heartbeat", lambda m: m.custom_mode == ROVER_LOITER)
         assert heartbeat.base_mode & mavlink.MAV_MODE_FLAG_SAFETY_ARMED
         settled = boat.truth.wait_sim_s(10.0, 10.0)
@@ -217,8 +224,6 @@ def test_mavsdk_mission_raw_round_trip_start_progress_and_clear(tmp_path: Path) 
 
 def test_sigkill_mid_upload_keeps_the_last_complete_mission(tmp_path: Path) -> None:
     """Kill the vehicle with SIGKILL half-way through an upload: on restart the old mission is there."""
-    import dataclasses
-
     complete = lake_vicchio()
     boat, client = listening_boat(tmp_path, speedup=2.0)
     try:
