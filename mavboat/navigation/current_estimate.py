@@ -21,12 +21,6 @@ INITIAL_VARIANCE_M2_S2 = 0.1
 """Prior variance of each current component: (0.3 m/s)^2, a brisk lake current."""
 MEASUREMENT_VARIANCE_M2_S2 = 0.1**2
 """Variance of one cross-bow measurement: Doppler noise (0.07 m/s) and the hull's own sway."""
-SLIP_CORRELATION_S = 2.0
-"""How long the slip's error stays correlated: the hull's sway and its heading weave last
-seconds, so samples closer than this are not independent. Each sample's variance is taken
-as MEASUREMENT_VARIANCE x SLIP_CORRELATION_S / dt, so that what is learnt per second does
-not grow with the control rate. Counting 20 samples a second as independent let a single
-leg's weave (+-5 deg of heading) "see" a 0.08 m/s current along the path in calm water."""
 DRIFT_VARIANCE_M2_S3 = 1e-5
 """Random-walk rate of the current (variance per second): it may change by 0.1 m/s in ~15 min."""
 MIN_WATER_SPEED_M_S = 0.3
@@ -40,11 +34,6 @@ def crab_for_path(current_ne: tuple[float, float], path_rad: float, speed_m_s: f
     along = north * math.cos(path_rad) + east * math.sin(path_rad)
     water_speed = max(MIN_WATER_SPEED_M_S, speed_m_s - along)
     return math.asin(max(-1.0, min(1.0, across / water_speed)))
-
-
-def sample_variance_m2_s2(dt_s: float) -> float:
-    """Variance given to one cross-bow sample taken ``dt_s`` after the last (SLIP_CORRELATION_S)."""
-    return MEASUREMENT_VARIANCE_M2_S2 * max(1.0, SLIP_CORRELATION_S / max(dt_s, 1e-6))
 
 
 class CurrentEstimator:
@@ -67,7 +56,7 @@ class CurrentEstimator:
         h = (-math.sin(heading_rad), math.cos(heading_rad))
         z = h[0] * ground_velocity_ne[0] + h[1] * ground_velocity_ne[1]
         ph = (p[0][0] * h[0] + p[0][1] * h[1], p[1][0] * h[0] + p[1][1] * h[1])
-        s = h[0] * ph[0] + h[1] * ph[1] + sample_variance_m2_s2(dt_s)
+        s = h[0] * ph[0] + h[1] * ph[1] + MEASUREMENT_VARIANCE_M2_S2
         gain = (ph[0] / s, ph[1] / s)
         north, east = self.current_ne
         innovation = z - (h[0] * north + h[1] * east)

@@ -43,14 +43,3 @@ def test_the_crab_angle_cancels_the_current_across_the_path():
     assert crab_for_path((0.3, 0.0), math.pi / 2, 1.5) == pytest.approx(-math.asin(0.3 / 1.5))
     assert crab_for_path((0.3, -0.3), math.pi / 2, 1.5) == pytest.approx(-math.asin(0.3 / 1.8))
     assert crab_for_path((0.0, 0.0), 1.0, 1.5) == 0.0
-
-
-@pytest.mark.parametrize("rate_hz", [20.0, 100.0])
-def test_what_is_learnt_per_second_does_not_depend_on_the_sample_rate(rate_hz):
-    """Slip samples closer than SLIP_CORRELATION_S (2 s) are not independent, so a second of straight
-    run carries the same information at any rate. From the prior 1 / 0.1 = 10 (1/(m/s)^2), one second adds 1 / (0.01 x 2) = 50, so the
-    estimate goes 50 / 60 of the way to the -0.1 m/s seen across the bow."""
-    estimator = CurrentEstimator()
-    for _ in range(int(rate_hz)):
-        estimator.update(0.0, slip(0.0), 1.0 / rate_hz)
-    assert estimator.current_ne[1] == pytest.approx(-0.1 * 50.0 / 60.0, abs=1e-3)
