@@ -8,15 +8,12 @@ leg being followed is kept for NAV_CONTROLLER_OUTPUT and the state log.
 from __future__ import annotations
 
 import math
-from typing import Protocol, runtime_checkable
-
 from mission.geodesy import GeoPoint
 from mission.legs import Leg
 from mavboat.algorithms import Algorithms
 from mavboat.control.pid import PidTerms
 from mavboat.control.speed import SpeedConditions
-from mavboat.navigation.base import Guidance, Navigator, TurnPlanner
-from mavboat.navigation.current_estimate import CurrentEstimator
+from mavboat.navigation.base import Guidance, LearnsCurrent, Navigator, TurnPlanner
 from mavboat.navigation.station import DRIFT
 from mavboat.state import ActuatorCommand, Setpoint
 from mavboat.vehicle_state import VehicleState
@@ -26,13 +23,6 @@ CONTROL_RATE_HZ = 50.0
 at most once per sensor frame, so at SITL's default 50 ms lockstep frame they run at 20 Hz: the
 seed's PID period, and every command computed is one the simulator applies."""
 SERVO_CHANNELS = 16
-
-
-@runtime_checkable
-class LearnsCurrent(Protocol):
-    """A navigator that learns the water current as it sails (mavboat's line of sight)."""
-
-    current: CurrentEstimator
 
 
 def _clamp(value: float, low: float) -> float:

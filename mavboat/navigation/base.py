@@ -7,6 +7,7 @@ from typing import Protocol, runtime_checkable
 
 from mission.geodesy import GeoPoint
 from mission.legs import Leg
+from mavboat.navigation.current_estimate import CurrentEstimator
 from mavboat.state import NavState
 
 
@@ -48,3 +49,10 @@ class TurnPlanner(Protocol):
     def crab_for(self, path_rad: float, speed_m_s: float) -> float:
         """Crab angle (course minus heading, rad) a course of ``path_rad`` at ``speed_m_s`` needs."""
         ...
+
+
+@runtime_checkable
+class LearnsCurrent(Protocol):
+    """A navigator that learns the water current as it sails (mavboat's line of sight)."""
+
+    current: CurrentEstimator
